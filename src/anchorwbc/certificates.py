@@ -1,0 +1,88 @@
+"""Certificates of Theorem 1 and Corollary 1, evaluated along a run.
+
+With e = y1 − y2 (true CoM minus CoM model, [m]), κ > 0 and K_D ≻ 0 of the interface (8):
+
+* storage function (9):  V = (1/2κ) vᵀ M v + ‖e‖² + α vᵀ Jᵀ Λ e  [m²],
+* Hamiltonian (10):      H = ½ vᵀ M v + κ ‖e‖²  [J],
+* admissible α:          0 < α < 1/√(κ m / 2)  and  K_D/κ − α Jᵀ Λ J ⪰ α M,
+* β = λ_min(P(q)) with P the matrix of (9), so that β ‖e‖² ≤ V,
+* "other terms" OT of the proof (with τ_ext = 0, as the controller knows no disturbance),
+  so that V̇ ≤ −2ακ V + OT, and the precision (12)  ε = √(‖OT‖∞ / (2ακβ)),
+* power balance of Ḣ (11)/(13), with u1 = u_V + Nᵀτ0 applied:
+  Ḣ = (J K_D v − 2κ e)ᵀ u2 + vᵀ τ_ext + vᵀNᵀτ0 − vᵀ K_D v.
+  (The paper's (13) prints the supply as (2κ e + J K_D v)ᵀ u2: differentiating U = ‖y1 − y2‖²
+  with respect to x2 gives −2e, so the sign of the e-term is negative.)  Passivity
+  (Corollary 1) needs the net internal power p_int = vᵀNᵀτ0 − vᵀK_D v ≤ 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+
+@dataclass(frozen=True)
+class AlphaBounds:
+    """Upper bounds on α of Theorem 1 at one configuration."""
+
+    schur: float  # 1/√(κ m / 2): V ≥ 0
+    damping: float  # largest α with K_D/κ − α(M + Jᵀ Λ J) ⪰ 0
+
+    @property
+    def upper(self) -> float:
+        return min(self.schur, self.damping)
+
+
+def alpha_bounds(kappa: float, kd: np.ndarray, mass: float, M: np.ndarray,
+                 J: np.ndarray) -> AlphaBounds:
+    """Both admissibility bounds on α at the configuration of (M, J)."""
+    schur = 1.0 / np.sqrt(kappa * mass / 2.0)
+    lam = scipy.linalg.eigh(M + mass * (J.T @ J), np.diag(kd / kappa), eigvals_only=True)
+    return AlphaBounds(float(schur), float(1.0 / lam.max()))
+
+
+def storage(v: np.ndarray, M: np.ndarray, J: np.ndarray, e: np.ndarray, kappa: float,
+            alpha: float, mass: float) -> float:
+    """V of eq. (9) with Λ = m I [m²]."""
+    return float(v @ M @ v / (2.0 * kappa) + e @ e + alpha * mass * (J @ v) @ e)
+
+
+def hamiltonian(v: np.ndarray, M: np.ndarray, e: np.ndarray, kappa: float) -> float:
+    """H of eq. (10) [J]."""
+    return float(0.5 * v @ M @ v + kappa * (e @ e))
+
+
+def beta(M: np.ndarray, J: np.ndarray, kappa: float, alpha: float, mass: float) -> float:
+    """β = λ_min(P) of the proof of Theorem 1, P = [[M/2κ, α/2 JᵀΛ], [α/2 ΛJ, I]]."""
+    nv = M.shape[0]
+    p = np.zeros((nv + 3, nv + 3))
+    p[:nv, :nv] = M / (2.0 * kappa)
+    p[:nv, nv:] = 0.5 * alpha * mass * J.T
+    p[nv:, :nv] = 0.5 * alpha * mass * J
+    p[nv:, nv:] = np.eye(3)
+    return float(np.linalg.eigvalsh(p)[0])
+
+
+def other_terms(v: np.ndarray, e: np.ndarray, u2: np.ndarray, J: np.ndarray,
+                jbar: np.ndarray, coriolis: np.ndarray, kd: np.ndarray, kappa: float,
+                alpha: float, mass: float) -> float:
+    """OT of the proof of Theorem 1 with τ_ext = 0; ``jbar`` = M⁻¹JᵀΛ (nv, 3) and
+    ``coriolis`` = C v."""
+    jv = J @ v
+    z1 = (-2.0 * u2 + alpha * mass * jv + alpha * jbar.T @ (kd * (J.T @ u2 - v))
+          - alpha * jbar.T @ coriolis + 2.0 * alpha**2 * kappa * mass * jv)
+    z2 = J @ (kd * v) / kappa - alpha * mass * jv
+    return float(z1 @ e + z2 @ u2)
+
+
+def supply_rate(v: np.ndarray, e: np.ndarray, u2: np.ndarray, J: np.ndarray,
+                kd: np.ndarray, kappa: float) -> float:
+    """(J K_D v − 2κ e)ᵀ u2 [W]: the power entering H through the CoM-model input."""
+    return float((J @ (kd * v) - 2.0 * kappa * e) @ u2)
+
+
+def precision(ot_max: float, alpha: float, kappa: float, beta_min: float) -> float:
+    """ε of eq. (12) [m] from ‖OT‖∞ estimated over executed trajectories (Remark 4)."""
+    return float(np.sqrt(max(ot_max, 0.0) / (2.0 * alpha * kappa * beta_min)))

@@ -1,0 +1,84 @@
+"""Command-line interface: ``anchorwbc <command> [options]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+
+
+def _add_controller_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("controller")
+    g.add_argument("--control-rate", type=float, default=200.0, help="QP rate [Hz] (200)")
+    g.add_argument("--world-rate", type=float, default=1000.0, help="simulation rate [Hz] (1000)")
+    g.add_argument("--kappa", type=float, default=5000.0, help="κ of interface (8) (5000)")
+    g.add_argument("--kd", type=float, default=1000.0, help="K_D = kd·I of (8) (1000)")
+    g.add_argument("--lip-gain", type=float, default=-15.0,
+                   help="K = lip_gain·I of interface (4), must be negative (-15)")
+    g.add_argument("--solver", choices=["daqp", "proxqp"], default="daqp")
+    g.add_argument("--formulation", choices=["reduced", "full"], default="reduced",
+                   help="constraint (18): 3-row reduced form (default) or the paper's full form")
+    g.add_argument("--mu", type=float, default=0.7, help="friction coefficient in the QP (0.7)")
+
+
+def _proposed_config(args: argparse.Namespace):
+    from anchorwbc.controllers import ProposedConfig  # noqa: PLC0415
+
+    return ProposedConfig(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
+                          control_rate=args.control_rate, solver=args.solver,
+                          formulation=args.formulation, mu=args.mu)
+
+
+def _cmd_stand(args: argparse.Namespace) -> int:
+    from anchorwbc.scenarios.stand import StandConfig, run_stand, write_outputs  # noqa: PLC0415
+
+    config = StandConfig(seconds=args.seconds, reference=args.reference,
+                         transition_s=args.transition, world_rate=args.world_rate,
+                         target=tuple(args.target), controller_config=_proposed_config(args))
+    print(f"anchorwbc stand: {args.seconds:g} s, reference {args.reference}, "
+          f"target {list(args.target)} m (feet frame)", file=sys.stderr)
+    t0 = time.perf_counter()
+    run = run_stand(config)
+    wall = time.perf_counter() - t0
+    paths = write_outputs(run, args.out)
+    print(json.dumps(run.summary, indent=2))
+    print(f"wall time {wall:.1f} s; wrote {', '.join(str(p) for p in paths.values())}",
+          file=sys.stderr)
+    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="anchorwbc",
+        description="Template-based whole-body control with approximate-simulation guarantees "
+                    "(Kurtz, Wensing, Lin, RA-L 2021).")
+    sub = parser.add_subparsers(dest="command", required=True)
+    stand = sub.add_parser("stand", help="standing CoM regulation (paper Fig. 3)")
+    stand.add_argument("--seconds", type=float, default=4.0, help="duration [s] (4)")
+    stand.add_argument("--out", default="out/stand", help="output directory (out/stand)")
+    stand.add_argument("--reference", choices=["smooth", "step"], default="smooth",
+                       help="LIP reference: minimum-jerk transition (default) or the paper's step")
+    stand.add_argument("--transition", type=float, default=1.0,
+                       help="duration of the smooth transition [s] (1)")
+    stand.add_argument("--target", type=float, nargs=3, default=[-0.01, 0.05, 0.85],
+                       metavar=("X", "Y", "Z"), help="CoM target in the feet frame [m]")
+    stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_controller_options(stand)
+    stand.set_defaults(func=_cmd_stand)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

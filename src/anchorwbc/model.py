@@ -1,0 +1,154 @@
+"""The controller's own nominal model of the robot: rigid-body quantities of eq. (5).
+
+:class:`NominalModel` owns a separate ``MjModel``/``MjData`` (the ``world=False`` flavour of
+:mod:`anchorwbc.robots.mjcf`: same bodies, no ground, no collisions) and never touches the
+world's.  After :meth:`NominalModel.update` with a state (q, v) it holds, in MuJoCo's
+convention (q: base position [m] and quaternion (w, x, y, z), joint angles; v: base linear
+velocity in the world frame [m/s], base angular velocity in the base frame [rad/s], joint
+rates [rad/s]):
+
+* ``M`` — the (nv, nv) mass matrix M(q) of eq. (5), rotor armature included [kg, kg m, kg m^2],
+* ``bias`` — C(q, v) v + τ_g [N, N m] (MuJoCo's ``qfrc_bias``),
+* ``tau_g`` — τ_g = m g Jz^T, the gradient of the potential m g z_com [N, N m],
+* ``damping`` — the joints' viscous friction D v [N m], a known passive force,
+* ``com`` (= y1, eq. 6) [m] and ``J`` (3, nv) with d(com)/dt = J v,
+* ``mass`` — the total mass m [kg],
+* per foot: the sole frame's position [m], rotation, 6-D Jacobian (linear rows at the sole
+  point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2],
+* the torso body's rotation, angular-velocity Jacobian and J̇ v,
+* ``A_ang`` (3, nv) — the angular rows of the centroidal momentum matrix: the angular
+  momentum about the CoM in world coordinates is ``A_ang @ v`` [kg m^2/s].
+
+``A_ang`` follows from the base rows of M: ``M[0:3] v`` is the linear momentum p (world) and
+``M[3:6] v`` the angular momentum about the base origin o in base coordinates, so
+k_G = R M[3:6] v − (com − o) × p.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from anchorwbc.robots.description import SIDES, RobotDescription
+from anchorwbc.robots.mjcf import build_model, joint_dof_indices, nominal_qpos
+
+GRAVITY = 9.81
+
+
+def skew(p: np.ndarray) -> np.ndarray:
+    """Cross-product matrix: ``skew(a) @ b == np.cross(a, b)``."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+@dataclass
+class FrameTerms:
+    """Kinematic terms of one frame, all in world coordinates."""
+
+    pos: np.ndarray  # (3,) m
+    rot: np.ndarray  # (3, 3)
+    jac: np.ndarray  # (6, nv): linear rows (at pos) then angular rows
+    jdot_v: np.ndarray  # (6,) J̇ v
+    vel: np.ndarray  # (6,) J v (linear, angular)
+
+
+class NominalModel:
+    """Rigid-body quantities of the controller's nominal robot model (see module docstring)."""
+
+    def __init__(self, desc: RobotDescription) -> None:
+        self.desc = desc
+        self.model = build_model(desc, world=False)
+        self.model.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.nq, self.nv, self.nu = m.nq, m.nv, m.nu
+        self.mass = float(np.sum(m.body_mass))
+        self.root = m.body(desc.root).id
+        self.torso_body = m.body(desc.torso).id
+        self.sole_sites = {s: m.site(f"{s}_sole").id for s in SIDES}
+        self.sole_bodies = {s: int(m.site_bodyid[self.sole_sites[s]]) for s in SIDES}
+        self.joint_dofs = joint_dof_indices(m, desc)
+        if not np.array_equal(self.joint_dofs, np.arange(6, self.nv)):
+            raise ValueError("joint dofs are expected right after the 6 base dofs")
+        self.damping_diag = m.dof_damping.copy()
+        self.tau_max = desc.joint_array("effort")
+        self.q_nominal = nominal_qpos(m, desc)
+        # outputs (preallocated)
+        nv = self.nv
+        self.M = np.zeros((nv, nv))
+        self.J = np.zeros((3, nv))
+        self.A_ang = np.zeros((3, nv))
+        self._jr = np.zeros((3, nv))
+        self._jp = np.zeros((3, nv))
+        self._jpd = np.zeros((3, nv))
+        self._jrd = np.zeros((3, nv))
+        self.feet: dict[str, FrameTerms] = {}
+        self.torso: FrameTerms | None = None
+        self.q = np.zeros(self.nq)
+        self.v = np.zeros(nv)
+
+    # -- update -------------------------------------------------------------------------
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Recompute every quantity at the state (q, v)."""
+        m, d = self.model, self.data
+        self.q[:] = q
+        self.v[:] = v
+        d.qpos[:] = q
+        d.qvel[:] = v
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_fullM(m, d, self.M)
+        mujoco.mj_jacSubtreeCom(m, d, self.J, self.root)
+        self.feet = {s: self._frame_terms(self.sole_bodies[s], d.site_xpos[self.sole_sites[s]],
+                                          d.site_xmat[self.sole_sites[s]]) for s in SIDES}
+        self.torso = self._frame_terms(self.torso_body, d.xpos[self.torso_body],
+                                       d.xmat[self.torso_body])
+        rot = d.xmat[self.root].reshape(3, 3)
+        r = self.com - d.xpos[self.root]
+        self.A_ang[:] = rot @ self.M[3:6] - skew(r) @ self.M[0:3]
+
+    def _frame_terms(self, body: int, pos: np.ndarray, xmat: np.ndarray) -> FrameTerms:
+        m, d = self.model, self.data
+        mujoco.mj_jac(m, d, self._jp, self._jr, pos, body)
+        mujoco.mj_jacDot(m, d, self._jpd, self._jrd, pos, body)
+        jac = np.vstack([self._jp, self._jr])
+        jdot = np.vstack([self._jpd, self._jrd])
+        return FrameTerms(pos.copy(), xmat.reshape(3, 3).copy(), jac, jdot @ self.v, jac @ self.v)
+
+    # -- derived quantities -----------------------------------------------------------
+    @property
+    def bias(self) -> np.ndarray:
+        """C(q, v) v + τ_g [N, N m]."""
+        return self.data.qfrc_bias
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous joint friction D v [N m] (opposes motion: the force on the robot is -D v)."""
+        return self.damping_diag * self.v
+
+    @property
+    def tau_g(self) -> np.ndarray:
+        """Gravity term τ_g = ∂(m g z_com)/∂q in velocity coordinates: m g J[2]^T."""
+        return self.mass * GRAVITY * self.J[2]
+
+    @property
+    def com(self) -> np.ndarray:
+        """CoM position x_com(q) [m] (y1 of eq. 6)."""
+        return self.data.subtree_com[self.root]
+
+    @property
+    def com_vel(self) -> np.ndarray:
+        return self.J @ self.v
+
+    @property
+    def angular_momentum(self) -> np.ndarray:
+        """Centroidal angular momentum k_G [kg m^2/s] in world coordinates."""
+        return self.A_ang @ self.v
+
+    def solve_M(self, x: np.ndarray) -> np.ndarray:
+        """M^{-1} x for a (nv,) vector or an (nv, k) matrix, by MuJoCo's sparse factor."""
+        x2 = np.ascontiguousarray(np.atleast_2d(x.T))
+        out = np.empty_like(x2)
+        mujoco.mj_solveM(self.model, self.data, out, x2)
+        return out.T if x.ndim == 2 else out[0]

@@ -1,0 +1,1 @@
+"""The whole-body QP (eq. 15-21): layout, tasks, constraints, assembly and solvers."""

@@ -1,0 +1,66 @@
+"""What the QP's tasks and constraints read at one control step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from anchorwbc.model import NominalModel, skew
+from anchorwbc.qp.layout import VariableLayout
+
+
+@dataclass
+class SwingTarget:
+    """Desired sole-frame motion of the swing foot (world frame)."""
+
+    pos: np.ndarray  # m
+    vel: np.ndarray  # m/s
+    acc: np.ndarray  # m/s^2
+    rot: np.ndarray  # (3, 3) desired sole orientation
+    ang_vel: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad/s
+    ang_acc: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad/s^2
+
+
+@dataclass
+class StepReferences:
+    """References for one control step."""
+
+    stance: tuple[str, ...]
+    u2_des: np.ndarray | None = None  # m/s, eq. (4) (proposed controller)
+    com_acc_des: np.ndarray | None = None  # m/s^2, eq. (22) (standard controller)
+    torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))
+    swing: dict[str, SwingTarget] = field(default_factory=dict)
+    # scale in [0, 1] of each stance foot's normal-force bound (contact blending)
+    load: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class QPContext:
+    """Model terms, interface terms and references shared by all tasks and constraints."""
+
+    model: NominalModel
+    layout: VariableLayout
+    refs: StepReferences
+    # energy-shaping interface, eq. (8): u_V = uv_a + uv_B u2
+    uv_a: np.ndarray | None = None
+    uv_B: np.ndarray | None = None
+    # J̄^T = Λ J M^{-1} (3, nv), the dynamically consistent generalized inverse's transpose
+    jbar_t: np.ndarray | None = None
+    _grasp: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def grasp(self, side: str) -> np.ndarray:
+        """G (6, 12): corner forces of a sole -> wrench (force, moment about the sole point)."""
+        if side not in self._grasp:
+            foot = self.model.feet[side]
+            corners = self.model.desc.feet[side].corners @ foot.rot.T  # world offsets
+            g = np.zeros((6, 12))
+            for i, r in enumerate(corners):
+                g[0:3, 3 * i:3 * i + 3] = np.eye(3)
+                g[3:6, 3 * i:3 * i + 3] = skew(r)
+            self._grasp[side] = g
+        return self._grasp[side]
+
+    def contact_jacobian_t(self, side: str) -> np.ndarray:
+        """Σ_j J_cj^T over the sole's corners, as an (nv, 12) map from its corner forces."""
+        return self.model.feet[side].jac.T @ self.grasp(side)

@@ -1,0 +1,56 @@
+"""Decision-variable layout of the whole-body QP for one contact structure.
+
+x = [ v̇ (nv) | τ (nu) | f (3 per corner, 4 corners per stance foot) | u2 (3) | τ0 (nv) ]
+
+τ0 (the null-space torque of eq. 18) is present only in the paper's *full* formulation;
+the default *reduced* formulation removes it exactly (see
+:mod:`anchorwbc.qp.constraints.interface`).  Contact forces f_cj are world-frame forces at
+the corners of each stance sole, foot by foot in the order of ``stance``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+CORNERS_PER_FOOT = 4
+
+
+@dataclass(frozen=True)
+class VariableLayout:
+    nv: int
+    nu: int
+    stance: tuple[str, ...]
+    with_u2: bool = True
+    with_tau0: bool = False
+    qdd: slice = field(init=False)
+    tau: slice = field(init=False)
+    f: slice = field(init=False)
+    u2: slice = field(init=False)
+    tau0: slice = field(init=False)
+    n: int = field(init=False)
+
+    def __post_init__(self) -> None:
+        i = 0
+
+        def take(k: int) -> slice:
+            nonlocal i
+            s = slice(i, i + k)
+            i += k
+            return s
+
+        object.__setattr__(self, "qdd", take(self.nv))
+        object.__setattr__(self, "tau", take(self.nu))
+        object.__setattr__(self, "f", take(3 * CORNERS_PER_FOOT * len(self.stance)))
+        object.__setattr__(self, "u2", take(3 if self.with_u2 else 0))
+        object.__setattr__(self, "tau0", take(self.nv if self.with_tau0 else 0))
+        object.__setattr__(self, "n", i)
+
+    def foot_forces(self, side: str) -> slice:
+        """Slice of the 12 corner-force components of one stance foot."""
+        k = self.stance.index(side)
+        start = self.f.start + 3 * CORNERS_PER_FOOT * k
+        return slice(start, start + 3 * CORNERS_PER_FOOT)
+
+    @property
+    def num_corners(self) -> int:
+        return CORNERS_PER_FOOT * len(self.stance)

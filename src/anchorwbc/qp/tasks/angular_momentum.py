@@ -1,0 +1,33 @@
+"""Centroidal angular momentum regulation  w ‖k̇_G − k̇_des‖², k̇_des = −K k_G.
+
+The rate of the angular momentum about the CoM equals the moment of the contact forces
+about the CoM (gravity has none): k̇_G = Σ_j (p_cj − x_com) × f_cj, so the task is linear
+in the corner forces and needs no Ȧ_G v term.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from anchorwbc.model import skew
+from anchorwbc.qp.context import QPContext
+
+
+@dataclass
+class AngularMomentumTask:
+    weight: float = 0.1
+    gain: float = 10.0  # K [1/s]
+    name: str = "angular momentum"
+
+    def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
+        lay, model = ctx.layout, ctx.model
+        if not lay.stance:
+            return None
+        blocks = []
+        for side in lay.stance:
+            foot = model.feet[side]
+            corners = foot.pos + model.desc.feet[side].corners @ foot.rot.T
+            blocks.extend(skew(c - model.com) for c in corners)
+        return lay.f, np.hstack(blocks), -self.gain * model.angular_momentum

@@ -1,0 +1,20 @@
+"""Eq. (15): the primary cost  w1 ‖u2 − u2_des‖², u2_des from the LIP interface (4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from anchorwbc.qp.context import QPContext
+
+
+@dataclass
+class ComInputTask:
+    weight: float = 1e6
+    name: str = "CoM-model input (15)"
+
+    def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
+        if ctx.refs.u2_des is None or ctx.layout.u2.stop == ctx.layout.u2.start:
+            return None
+        return ctx.layout.u2, np.eye(3), np.asarray(ctx.refs.u2_des, dtype=float)

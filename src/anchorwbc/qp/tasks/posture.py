@@ -1,0 +1,24 @@
+"""Joint posture task  w ‖v̇_j − (Kp (q_nom − q_j) − Kd v_j)‖² on the actuated joints."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from anchorwbc.qp.context import QPContext
+
+
+@dataclass
+class PostureTask:
+    weight: float = 1.0
+    kp: float = 50.0  # 1/s^2
+    kd: float = 14.0  # 1/s
+    name: str = "posture"
+
+    def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
+        model, lay = ctx.model, ctx.layout
+        q_err = model.q_nominal[7:] - model.q[7:]
+        acc = self.kp * q_err - self.kd * model.v[6:]
+        cols = slice(lay.qdd.start + 6, lay.qdd.stop)
+        return cols, np.eye(lay.nu), acc

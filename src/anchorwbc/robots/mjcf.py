@@ -1,0 +1,231 @@
+"""MJCF generation: a :class:`RobotDescription` becomes a MuJoCo model.
+
+Two flavours of the same kinematic tree are generated:
+
+* ``world=True`` — the simulated robot: a ground plane, collision geoms on every link, the
+  sole boxes as the only intended contacts (box-plane contact at the sole corners), motors
+  with the table's torque limits.  This is the world's *true* model.
+* ``world=False`` — the controller's *nominal* model: the same bodies, masses, inertias,
+  armature and damping, but no ground and no collision geoms, so MuJoCo computes only
+  rigid-body quantities (mass matrix, bias, Jacobians).
+
+Conventions (MuJoCo's): the floating base is a free joint on the root link with
+``qpos[0:3]`` the root position in world, ``qpos[3:7]`` its orientation quaternion (w, x, y,
+z), ``qvel[0:3]`` the linear velocity of the root origin in the world frame and
+``qvel[3:6]`` the angular velocity in the root (body) frame; then one coordinate per joint in
+the table's joint order.
+
+Collision groups: ground and terrain geoms have ``contype=1, conaffinity=2``; robot geoms
+``contype=2, conaffinity=1``, so robot links touch the ground but never each other.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from anchorwbc.robots.description import SIDES, LinkShape, RobotDescription
+
+FREE_JOINT = "floating_base"
+FLOOR = "floor"
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Ground contact of the world model.
+
+    ``friction`` is the Coulomb coefficient μ of the foot-ground contact (MuJoCo combines two
+    geoms' friction by the maximum, the robot's geoms carry the same value).  ``solref`` is
+    MuJoCo's contact time constant [s] and damping ratio; ``solimp`` its impedance.
+    """
+
+    friction: float = 0.7
+    solref: tuple[float, float] = (0.005, 1.0)
+    solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.10g}" for v in np.ravel(values))
+
+
+def rpy_to_quat(rpy: tuple[float, float, float]) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw [rad] to a MuJoCo quaternion (w, x, y, z)."""
+    quat = np.zeros(4)
+    mat = _rpy_to_mat(rpy)
+    mujoco.mju_mat2Quat(quat, mat.ravel())
+    return quat
+
+
+def _rpy_to_mat(rpy: tuple[float, float, float]) -> np.ndarray:
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _colour(link: str) -> str:
+    if "Foot" in link:
+        return "0.25 0.25 0.3 1"
+    if link.startswith("left"):
+        return "0.85 0.85 0.9 1"
+    if link.startswith("right"):
+        return "0.75 0.78 0.85 1"
+    return "0.9 0.6 0.2 1"
+
+
+def _add_shape(body: ET.Element, link: str, shape: LinkShape, collide: bool) -> None:
+    attrs = {"name": f"{link}_geom", "rgba": _colour(link)}
+    if not collide:
+        attrs.update(contype="0", conaffinity="0")
+    if shape.kind == "capsule":
+        a, b = np.array(shape.a), np.array(shape.b)
+        # Shorten the collision capsule at its distal end by its radius, so that a shin
+        # capsule does not reach below the ankle into the ground while standing.
+        d = b - a
+        length = float(np.linalg.norm(d))
+        if length > 2.0 * shape.radius:
+            b = a + d * (1.0 - shape.radius / length)
+        attrs.update(type="capsule", fromto=_fmt(np.concatenate([a, b])), size=_fmt([shape.radius]))
+    else:
+        attrs.update(type="box", pos=_fmt(shape.a), size=_fmt(shape.b))
+    ET.SubElement(body, "geom", attrs)
+
+
+def _add_body(
+    parent_el: ET.Element,
+    desc: RobotDescription,
+    link_name: str,
+    world: bool,
+    contact: ContactParams,
+) -> None:
+    link = desc.links[link_name]
+    ET.SubElement(
+        parent_el,
+        "inertial",
+        {"pos": _fmt(link.com), "mass": _fmt([link.mass]), "fullinertia": _fmt(link.inertia)},
+    )
+    foot = next((f for f in desc.feet.values() if f.link == link_name), None)
+    if foot is not None:
+        attrs = {
+            "name": f"{foot.side}_sole_geom",
+            "type": "box",
+            "pos": _fmt(foot.box_pos),
+            "size": _fmt(0.5 * np.array(foot.box_size)),
+            "rgba": _colour(link_name),
+            "friction": _fmt([contact.friction, 0.005, 0.0001]),
+        }
+        if not world:
+            attrs.update(contype="0", conaffinity="0")
+        ET.SubElement(parent_el, "geom", attrs)
+        ET.SubElement(parent_el, "site", {"name": f"{foot.side}_sole", "pos": _fmt(foot.sole_pos),
+                                           "size": "0.01", "rgba": "1 0 0 0.5"})
+    elif link_name in desc.shapes:
+        _add_shape(parent_el, link_name, desc.shapes[link_name], collide=world)
+    if link_name == desc.torso:
+        ET.SubElement(parent_el, "site", {"name": "torso", "pos": "0 0 0", "size": "0.01"})
+    for joint in desc.children(link_name):
+        child = ET.SubElement(
+            parent_el,
+            "body",
+            {"name": joint.child, "pos": _fmt(joint.xyz), "quat": _fmt(rpy_to_quat(joint.rpy))},
+        )
+        ET.SubElement(
+            child,
+            "joint",
+            {
+                "name": joint.name,
+                "type": "hinge",
+                "axis": _fmt(joint.axis),
+                "range": _fmt([joint.lower, joint.upper]),
+                "armature": _fmt([joint.armature]),
+                "damping": _fmt([joint.damping]),
+            },
+        )
+        _add_body(child, desc, joint.child, world, contact)
+
+
+def build_mjcf(
+    desc: RobotDescription,
+    *,
+    world: bool = True,
+    timestep: float = 0.001,
+    contact: ContactParams | None = None,
+    base_height: float = 1.0,
+) -> str:
+    """Generate the MJCF text of the robot (see module docstring for the two flavours)."""
+    contact = contact or ContactParams()
+    root = ET.Element("mujoco", {"model": desc.name if world else f"{desc.name}_nominal"})
+    ET.SubElement(root, "compiler", {"angle": "radian", "inertiafromgeom": "false",
+                                      "autolimits": "true"})
+    option = ET.SubElement(root, "option", {"timestep": _fmt([timestep]),
+                                            "integrator": "implicitfast", "cone": "elliptic"})
+    if not world:
+        ET.SubElement(option, "flag", {"contact": "disable"})
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "geom", {"contype": "2", "conaffinity": "1", "condim": "3",
+                                    "friction": _fmt([contact.friction, 0.005, 0.0001]),
+                                    "solref": _fmt(contact.solref),
+                                    "solimp": _fmt(contact.solimp)})
+    ET.SubElement(default, "site", {"group": "4"})
+    if world:
+        asset = ET.SubElement(root, "asset")
+        ET.SubElement(asset, "texture", {"name": "grid", "type": "2d", "builtin": "checker",
+                                         "rgb1": "0.2 0.3 0.4", "rgb2": "0.3 0.4 0.5",
+                                         "width": "512", "height": "512"})
+        ET.SubElement(asset, "material", {"name": "grid", "texture": "grid",
+                                          "texrepeat": "8 8", "reflectance": "0.1"})
+        visual = ET.SubElement(root, "visual")
+        ET.SubElement(visual, "global", {"offwidth": "1280", "offheight": "720"})
+    worldbody = ET.SubElement(root, "worldbody")
+    if world:
+        ET.SubElement(worldbody, "light", {"pos": "0 0 4", "dir": "0 0 -1", "directional": "true"})
+        ET.SubElement(worldbody, "geom", {"name": FLOOR, "type": "plane", "size": "0 0 0.05",
+                                          "material": "grid", "contype": "1", "conaffinity": "2"})
+    base = ET.SubElement(worldbody, "body", {"name": desc.root, "pos": _fmt([0, 0, base_height])})
+    ET.SubElement(base, "freejoint", {"name": FREE_JOINT})
+    if world:
+        ET.SubElement(base, "camera", {"name": "track", "mode": "trackcom",
+                                       "pos": "0.6 -3.2 0.5", "xyaxes": "1 0.2 0 0 0.1 1"})
+    _add_body(base, desc, desc.root, world, contact)
+    actuator = ET.SubElement(root, "actuator")
+    for joint in desc.joints:
+        limit = _fmt([-joint.effort, joint.effort])
+        ET.SubElement(actuator, "motor", {"name": joint.name, "joint": joint.name, "gear": "1",
+                                          "ctrlrange": limit, "forcerange": limit})
+    return ET.tostring(root, encoding="unicode")
+
+
+def build_model(desc: RobotDescription, **kwargs) -> mujoco.MjModel:
+    """Compile :func:`build_mjcf` into an ``MjModel``."""
+    return mujoco.MjModel.from_xml_string(build_mjcf(desc, **kwargs))
+
+
+def joint_qpos_indices(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
+    """qpos addresses of the table's joints, in table order."""
+    return np.array([model.jnt_qposadr[model.joint(n).id] for n in desc.joint_names])
+
+
+def joint_dof_indices(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
+    """qvel addresses of the table's joints, in table order."""
+    return np.array([model.jnt_dofadr[model.joint(n).id] for n in desc.joint_names])
+
+
+def nominal_qpos(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
+    """Standing configuration: nominal joint angles, level pelvis at the origin in x-y, and the
+    pelvis height at which the lower of the two sole frames is exactly at z = 0 [m]."""
+    qpos = model.qpos0.copy()
+    qpos[0:3] = 0.0
+    qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+    idx = joint_qpos_indices(model, desc)
+    qpos[idx] = [desc.nominal_joint_positions[n] for n in desc.joint_names]
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    z_sole = min(data.site(f"{s}_sole").xpos[2] for s in SIDES)
+    qpos[2] = -z_sole
+    return qpos

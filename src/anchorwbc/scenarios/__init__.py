@@ -1,0 +1,1 @@
+"""Named scenarios: a world, a reference and a controller, run and summarised."""

@@ -1,0 +1,189 @@
+"""Standing CoM regulation (paper Fig. 3).
+
+The robot balances in double support while the LIP reference y3 moves the CoM to the
+target ``[-0.01, 0.05, 0.85]`` m, expressed in the *feet frame*: origin at the midpoint of
+the two sole frames at t = 0, axes of the world (z up, so the target height is above the
+ground).  x2 starts at the true CoM.
+
+Reference profiles:
+
+* ``smooth`` (default) — a minimum-jerk transition (10s³ − 15s⁴ + 6s⁵) from the initial CoM
+  to the target over ``transition_s`` (1 s), with its velocity as v_lip.  u2_des stays small
+  and both feet stay loaded.
+* ``step`` — the paper's: p_lip held constant at the target from t = 0 (a 10 cm step).  Then
+  u2_des = K (x2 − p_lip) ≈ 1.5 m/s at t = 0, and the damping term −K_D(v − Jᵀu2) of (8)
+  demands a large CoM force at once; measured here, that unloads one foot for a moment.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from anchorwbc.controllers import ControlReference, ProposedConfig, make_controller
+from anchorwbc.model import NominalModel
+from anchorwbc.recorder import Recorder
+from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.simulation import RunResult, run_closed_loop
+from anchorwbc.world import RobotState, World, WorldConfig
+
+PAPER_TARGET = (-0.01, 0.05, 0.85)
+
+
+@dataclass
+class StandConfig:
+    seconds: float = 4.0
+    target: tuple[float, float, float] = PAPER_TARGET  # m, feet frame
+    reference: str = "smooth"  # "smooth" | "step"
+    transition_s: float = 1.0
+    controller: str = "proposed"
+    world_rate: float = 1000.0  # Hz
+    controller_config: ProposedConfig = field(default_factory=ProposedConfig)
+
+    def validate(self) -> None:
+        if self.seconds <= 0:
+            raise ValueError("seconds must be positive")
+        if self.reference not in ("smooth", "step"):
+            raise ValueError("reference must be 'smooth' or 'step'")
+        if self.transition_s <= 0:
+            raise ValueError("transition_s must be positive")
+        if self.world_rate < self.controller_config.control_rate:
+            raise ValueError("the world must step at least as fast as the controller")
+
+
+def min_jerk(s: float) -> tuple[float, float]:
+    """Minimum-jerk profile and its derivative at s ∈ [0, 1] (clamped outside)."""
+    s = min(max(s, 0.0), 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
+
+
+class StandReference:
+    """LIP reference of the standing scenario (see module docstring)."""
+
+    def __init__(self, start: np.ndarray, target: np.ndarray, profile: str, duration: float):
+        self.start, self.target, self.profile, self.duration = start, target, profile, duration
+
+    def __call__(self, t: float, state: RobotState) -> ControlReference:
+        if self.profile == "step":
+            p, v = self.target.copy(), np.zeros(3)
+        else:
+            s, ds = min_jerk(t / self.duration)
+            p = self.start + (self.target - self.start) * s
+            v = (self.target - self.start) * ds / self.duration
+        return ControlReference(p_lip=p, v_lip=v, a_lip=np.zeros(3), stance=SIDES)
+
+
+@dataclass
+class StandRun:
+    config: StandConfig
+    result: RunResult
+    summary: dict
+    target_world: np.ndarray
+
+
+def run_stand(config: StandConfig | None = None) -> StandRun:
+    """Run the standing scenario and summarise it."""
+    config = config or StandConfig()
+    config.validate()
+    desc = valkyrie()
+    world = World(desc, WorldConfig(timestep=1.0 / config.world_rate))
+    model = NominalModel(desc)
+    controller = make_controller(config.controller, model, config=config.controller_config)
+    feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
+    target = feet_mid + np.asarray(config.target, dtype=float)
+    reference = StandReference(world.com(), target, config.reference, config.transition_s)
+    recorder = Recorder()
+    result = run_closed_loop(world, controller, reference, config.seconds, recorder)
+    recorder.meta.update(_meta(controller, config))
+    summary = summarize_stand(recorder, result, target, controller)
+    return StandRun(config, result, summary, target)
+
+
+def _meta(controller, config: StandConfig) -> dict:
+    meta = {"scenario": "stand", "controller": controller.name,
+            "reference": config.reference, "control_rate": config.controller_config.control_rate,
+            "world_rate": config.world_rate}
+    if hasattr(controller, "alpha"):
+        meta.update(alpha=controller.alpha, alpha_upper_schur=controller.alpha_bounds.schur,
+                    alpha_upper_damping=controller.alpha_bounds.damping,
+                    kappa=config.controller_config.kappa, kd=config.controller_config.kd)
+    return meta
+
+
+def feet_flat(recorder: Recorder, max_tilt: float = 0.02, min_points: int = 4) -> bool:
+    """Both soles in full contact at the end: ≥ 4 contact points and tilt < 0.02 rad."""
+    a = recorder.arrays()
+    return all(int(a[f"{s}_contacts"][-1]) >= min_points and float(a[f"{s}_tilt"][-1]) < max_tilt
+               for s in SIDES)
+
+
+def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
+                    controller) -> dict:
+    """Figures of merit of a standing run (SI units)."""
+    a = recorder.arrays()
+    slip = max(float(np.max(np.linalg.norm(a[f"{s}_sole"][:, :2] - a[f"{s}_sole"][0, :2],
+                                           axis=1))) for s in SIDES)
+    lost = any(int(np.min(a[f"{s}_contacts"])) == 0 for s in SIDES)
+    summary = {
+        "fell": bool(result.fell),
+        "fall_reason": result.fall_reason,
+        "duration_s": float(a["t"][-1] + controller.control_dt),
+        "final_com_error_m": float(np.linalg.norm(a["y1"][-1] - target)),
+        "final_output_error_m": float(a["output_error"][-1]),
+        "v_peak": float(np.max(a["V"])),
+        "v_final": float(a["V"][-1]),
+        "v_final_over_peak": float(a["V"][-1] / max(np.max(a["V"]), 1e-300)),
+        "pelvis_height_change_m": float(a["pelvis"][-1, 2] - a["pelvis"][0, 2]),
+        "com_height_change_m": float(a["y1"][-1, 2] - a["y1"][0, 2]),
+        "feet_flat": feet_flat(recorder),
+        "max_foot_slip_m": slip,
+        "foot_lost_contact": bool(lost),
+        "min_foot_contact_points": int(min(np.min(a[f"{s}_contacts"]) for s in SIDES)),
+        "p_int_max_w": float(np.nanmax(a["p_int"])),
+        "p_null_max_w": float(np.nanmax(a["p_null"])),
+        "qp_failures": int(result.qp_failures),
+        "solve_time_median_us": float(np.median(a["solve_time_us"])),
+        "solve_time_max_us": float(np.max(a["solve_time_us"])),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt),
+    }
+    if "alpha" in recorder.meta:
+        summary.update({k: float(recorder.meta[k]) for k in
+                        ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
+        summary.update(certificate_summary(controller, a))
+    return summary
+
+
+def certificate_summary(controller, a: dict[str, np.ndarray]) -> dict:
+    """β at the final configuration and the precision estimate ε of eq. (12) (Remark 4)."""
+    from anchorwbc import certificates as cert  # noqa: PLC0415 - small, local use
+
+    model = controller.model
+    b = cert.beta(model.M, model.J, controller.config.kappa, controller.alpha, model.mass)
+    ot_max = float(np.nanmax(a["ot"]))
+    return {"beta": b, "ot_max": ot_max,
+            "epsilon_estimate_m": cert.precision(ot_max, controller.alpha,
+                                                 controller.config.kappa, b)}
+
+
+def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
+    """Write ``log.npz``, ``summary.json`` and ``stand.png`` into ``out``."""
+    from anchorwbc.plots import plot_stand  # noqa: PLC0415 - matplotlib only when writing
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"log": run.result.recorder.save(out / "log.npz"),
+             "summary": out / "summary.json", "figure": out / "stand.png"}
+    summary = {**run.summary, "config": _config_dict(run.config),
+               "target_world_m": run.target_world.tolist()}
+    paths["summary"].write_text(json.dumps(summary, indent=2))
+    plot_stand(run.result.recorder.arrays(), run.target_world, paths["figure"])
+    return paths
+
+
+def _config_dict(config: StandConfig) -> dict:
+    d = asdict(config)
+    d["target"] = list(config.target)
+    return d

@@ -1,0 +1,117 @@
+"""Closed-loop runs: world ↔ controller at their own rates, logged by a :class:`Recorder`.
+
+The world steps at its time step (default 1 kHz); the controller runs every
+``round(control_dt / world_dt)`` world steps (default 200 Hz) and its torques are held in
+between (zero-order hold).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from anchorwbc.controllers.base import ControlOutput, ControlReference, Controller
+from anchorwbc.recorder import Recorder
+from anchorwbc.robots.description import SIDES
+from anchorwbc.world import RobotState, World
+
+ReferenceFn = Callable[[float, RobotState], ControlReference]
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """A run has fallen when the pelvis is below ``min_pelvis_height`` [m], the torso is
+    tilted more than ``max_tilt`` [rad], a non-foot link touches the ground, or the state is
+    not finite."""
+
+    min_pelvis_height: float = 0.55
+    max_tilt: float = 1.0
+
+
+def fall_reason(world: World, criteria: FallCriteria) -> str | None:
+    """Why the world's robot counts as fallen now, or ``None``."""
+    d = world.data
+    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        return "non-finite state"
+    pelvis = world.data.xpos[world.model.body(world.desc.root).id]
+    if pelvis[2] < criteria.min_pelvis_height:
+        return "pelvis below height threshold"
+    torso_z = world.data.xmat[world.model.body(world.desc.torso).id].reshape(3, 3)[:, 2]
+    if np.arccos(np.clip(torso_z[2], -1.0, 1.0)) > criteria.max_tilt:
+        return "torso tilt"
+    others = world.non_foot_ground_contacts()
+    if others:
+        return f"link on ground: {others[0]}"
+    return None
+
+
+@dataclass
+class RunResult:
+    recorder: Recorder
+    fell: bool
+    fall_reason: str | None
+    fall_time: float | None
+    qp_failures: int
+
+
+def run_closed_loop(
+    world: World,
+    controller: Controller,
+    reference: ReferenceFn,
+    seconds: float,
+    recorder: Recorder | None = None,
+    criteria: FallCriteria | None = None,
+    stop_on_fall: bool = True,
+    on_step: Callable[[float, ControlOutput], None] | None = None,
+) -> RunResult:
+    """Run ``seconds`` of closed-loop control from the world's current state."""
+    recorder = Recorder() if recorder is None else recorder
+    criteria = criteria or FallCriteria()
+    substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
+    state = world.state()
+    controller.reset(state.q, state.v, state.t)
+    n_steps = int(round(seconds / (substeps * world.model.opt.timestep)))
+    fell, reason, fall_time, failures = False, None, None, 0
+    for _ in range(n_steps):
+        state = world.state()
+        ref = reference(state.t, state)
+        out = controller.step(state.q, state.v, state.t, ref)
+        failures += int(out.fallback)
+        _record(recorder, world, state, ref, out)
+        if on_step is not None:
+            on_step(state.t, out)
+        if not out.ok:
+            fell, reason, fall_time = True, f"controller failure: {out.status}", state.t
+            break
+        world.step(out.tau, substeps)
+        reason = fall_reason(world, criteria)
+        if reason is not None:
+            fell, fall_time = True, world.time
+            if stop_on_fall:
+                break
+    return RunResult(recorder, fell, reason, fall_time, failures)
+
+
+def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReference,
+            out: ControlOutput) -> None:
+    log = out.log
+    y1 = world.com()
+    soles = {s: world.sole_pose(s) for s in SIDES}
+    contacts = state.feet
+    rec.append(
+        t=state.t, y1=y1, y1_est=log.get("y1", y1), y2=log.get("x2", np.full(3, np.nan)),
+        y3=ref.p_lip, u2=log.get("u2", np.full(3, np.nan)),
+        u2_des=log.get("u2_des", np.full(3, np.nan)), V=log.get("V", np.nan),
+        H=log.get("H", np.nan), output_error=log.get("output_error", np.nan),
+        com_error=float(np.linalg.norm(y1 - ref.p_lip)), tau=out.tau,
+        tau_sq=float(out.tau @ out.tau), p_null=log.get("p_null", np.nan),
+        p_int=log.get("p_int", np.nan), supply=log.get("supply", np.nan),
+        ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),
+        pelvis=world.data.xpos[world.model.body(world.desc.root).id].copy(),
+        **{f"{s}_sole": soles[s][0] for s in SIDES},
+        **{f"{s}_contacts": contacts[s].num_points for s in SIDES},
+        **{f"{s}_normal": contacts[s].normal_force for s in SIDES},
+        **{f"{s}_tilt": float(np.arccos(np.clip(soles[s][1][2, 2], -1.0, 1.0))) for s in SIDES},
+    )

@@ -1,0 +1,125 @@
+"""The world: MuJoCo simulation of the *true* robot on the ground.
+
+The world owns its own ``MjModel``/``MjData`` built from a robot description (see
+:mod:`anchorwbc.robots.mjcf`, ``world=True``).  The controller never sees these objects: it
+reads a :class:`RobotState` (copies of q, v in MuJoCo's convention, plus contact flags) and
+writes joint torques, which pass through the motors' force limits.
+
+Defaults: time step 1 ms, implicit-fast integration, elliptic friction cones, foot-ground
+friction μ = 0.7, contact time constant 5 ms (critically damped).  Foot contact is MuJoCo's
+box-plane contact of each sole box, which produces up to four contact points at the
+corners of the sole's bottom face.  Every other link has a capsule or box geom that also
+collides with the ground (never with the robot itself), so a fall can be detected by a
+non-foot contact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from anchorwbc.robots.description import SIDES, RobotDescription
+from anchorwbc.robots.mjcf import FLOOR, ContactParams, build_model, nominal_qpos
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Settings of the simulated world."""
+
+    timestep: float = 0.001  # s
+    contact: ContactParams = field(default_factory=ContactParams)
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """Contact state of one foot as read from the simulator."""
+
+    in_contact: bool
+    num_points: int
+    normal_force: float  # N, sum over the foot's contact points
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What the world hands to the controller each step (copies; MuJoCo convention)."""
+
+    t: float  # s
+    q: np.ndarray  # (nq,) base position [m], base quaternion (w,x,y,z), joint angles [rad]
+    v: np.ndarray  # (nv,) base linear vel (world) [m/s], base angular vel (body) [rad/s], joints
+    feet: dict[str, FootContact]
+
+
+class World:
+    """MuJoCo simulation of a robot description on a flat ground plane."""
+
+    def __init__(self, desc: RobotDescription, config: WorldConfig | None = None) -> None:
+        self.desc = desc
+        self.config = config or WorldConfig()
+        self.model = build_model(desc, world=True, timestep=self.config.timestep,
+                                 contact=self.config.contact)
+        self.data = mujoco.MjData(self.model)
+        self._floor_geoms = {self.model.geom(FLOOR).id}
+        self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
+        self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
+        self._root = self.model.body(desc.root).id
+        self._force6 = np.zeros(6)
+        self.reset()
+
+    # -- state ------------------------------------------------------------------------
+    def reset(self, qpos: np.ndarray | None = None) -> None:
+        """Put the robot at rest in ``qpos`` (default: the nominal standing posture)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = nominal_qpos(self.model, self.desc) if qpos is None else qpos
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def state(self) -> RobotState:
+        """The controller's read-out: (q, v) and the feet's contact state."""
+        return RobotState(self.time, self.data.qpos.copy(), self.data.qvel.copy(),
+                          self.foot_contacts())
+
+    def foot_contacts(self) -> dict[str, FootContact]:
+        """Number of contact points and summed normal force [N] of each sole on the ground."""
+        counts = {s: 0 for s in SIDES}
+        forces = {s: 0.0 for s in SIDES}
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            for side, gid in self._sole_geom.items():
+                if gid in (con.geom1, con.geom2):
+                    mujoco.mj_contactForce(self.model, self.data, i, self._force6)
+                    counts[side] += 1
+                    forces[side] += float(self._force6[0])
+        return {s: FootContact(counts[s] > 0, counts[s], forces[s]) for s in SIDES}
+
+    def non_foot_ground_contacts(self) -> list[str]:
+        """Names of robot bodies other than the feet that touch the ground or terrain."""
+        sole = set(self._sole_geom.values())
+        names = []
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            g1, g2 = con.geom1, con.geom2
+            robot = g2 if self.model.geom_bodyid[g1] == 0 else g1
+            if self.model.geom_bodyid[robot] != 0 and robot not in sole:
+                names.append(self.model.body(self.model.geom_bodyid[robot]).name)
+        return names
+
+    def com(self) -> np.ndarray:
+        """True whole-body centre of mass [m] in world (the paper's y1 = x_com(q), eq. 6)."""
+        return self.data.subtree_com[self._root].copy()
+
+    def sole_pose(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """True sole-frame position [m] and rotation matrix of one foot."""
+        sid = self._sole_site[side]
+        return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+
+    # -- stepping ---------------------------------------------------------------------
+    def step(self, tau: np.ndarray, n: int = 1) -> None:
+        """Apply joint torques ``tau`` [N m] (table joint order, clipped to the motors'
+        limits) and advance ``n`` time steps."""
+        self.data.ctrl[:] = tau
+        mujoco.mj_step(self.model, self.data, nstep=n)
