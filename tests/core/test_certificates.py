@@ -1,0 +1,72 @@
+"""Certificates of Theorem 1: V bounds the output error; α admissible; passivity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import random_state
+
+from anchorwbc import certificates as cert
+
+KAPPA, KD = 5000.0, 1000.0
+
+
+def _alpha(model):
+    b = cert.alpha_bounds(KAPPA, np.full(model.nv, KD), model.mass, model.M, model.J)
+    return 0.5 * b.upper, b
+
+
+def test_alpha_bounds_make_damping_condition_hold(model):
+    rng = np.random.default_rng(0)
+    model.update(*random_state(model, rng))
+    alpha, b = _alpha(model)
+    assert 0 < b.upper <= b.schur == pytest.approx(1 / np.sqrt(KAPPA * model.mass / 2))
+    lhs = KD / KAPPA * np.eye(model.nv) - b.damping * model.mass * model.J.T @ model.J
+    gap = np.linalg.eigvalsh(lhs - b.damping * model.M).min()
+    assert abs(gap) < 1e-9  # tight at the bound
+    gap_half = np.linalg.eigvalsh(KD / KAPPA * np.eye(model.nv) - alpha * model.mass
+                                  * model.J.T @ model.J - alpha * model.M).min()
+    assert gap_half > 0
+
+
+def test_storage_bounds_output_error_at_random_states(model):
+    """β ‖y1 − y2‖² ≤ V for β = λ_min(P) and for the tight β_e = 1 − κ m α²/2."""
+    rng = np.random.default_rng(1)
+    model.update(*random_state(model, rng))
+    alpha, _ = _alpha(model)
+    for _ in range(200):
+        q, v = random_state(model, rng)
+        model.update(q, v)
+        e = rng.normal(0.0, 0.05, 3)
+        v_val = cert.storage(v, model.M, model.J, e, KAPPA, alpha, model.mass)
+        b = cert.beta(model.M, model.J, KAPPA, alpha, model.mass)
+        assert b > 0
+        assert v_val >= b * (e @ e)
+        assert v_val >= cert.beta_schur(KAPPA, alpha, model.mass) * (e @ e) - 1e-15
+
+
+def test_tight_beta_is_attained(model):
+    """The minimiser v* = −κ α m M⁻¹Jᵀe gives V = β_e ‖e‖² exactly."""
+    rng = np.random.default_rng(2)
+    q, _ = random_state(model, rng)
+    model.update(q, np.zeros(model.nv))
+    alpha, _ = _alpha(model)
+    e = np.array([0.03, -0.02, 0.01])
+    v_star = -KAPPA * alpha * model.mass * np.linalg.solve(model.M, model.J.T @ e)
+    val = cert.storage(v_star, model.M, model.J, e, KAPPA, alpha, model.mass)
+    assert val == pytest.approx(cert.beta_schur(KAPPA, alpha, model.mass) * (e @ e), rel=1e-9)
+
+
+def test_hamiltonian_and_storage_relation(model):
+    rng = np.random.default_rng(3)
+    q, v = random_state(model, rng)
+    model.update(q, v)
+    e = np.array([0.01, 0.0, -0.02])
+    h = cert.hamiltonian(v, model.M, e, KAPPA)
+    v0 = cert.storage(v, model.M, model.J, e, KAPPA, 0.0, model.mass)
+    assert v0 == pytest.approx(h / KAPPA, rel=1e-12)
+
+
+def test_precision_formula():
+    assert cert.precision(2.0, 0.5, 2.0, 1.0) == pytest.approx(1.0)
+    assert cert.precision(-1.0, 0.5, 2.0, 1.0) == 0.0
