@@ -5,7 +5,10 @@ With e = y1 − y2 (true CoM minus CoM model, [m]), κ > 0 and K_D ≻ 0 of the 
 * storage function (9):  V = (1/2κ) vᵀ M v + ‖e‖² + α vᵀ Jᵀ Λ e  [m²],
 * Hamiltonian (10):      H = ½ vᵀ M v + κ ‖e‖²  [J],
 * admissible α:          0 < α < 1/√(κ m / 2)  and  K_D/κ − α Jᵀ Λ J ⪰ α M,
-* β = λ_min(P(q)) with P the matrix of (9), so that β ‖e‖² ≤ V,
+* β with β ‖e‖² ≤ V: the proof takes β = λ_min(P(q)) of the matrix P of (9), which is
+  tiny here (λ_min(M)/2κ ~ 1e-6, from the light wrist links); the tight constant for the
+  *output* is the Schur complement the proof itself uses, β_e = 1 − κ m α²/2, since
+  min_v V(v, e) = (1 − κ m α²/2) ‖e‖² (with Λ = m I).  Both are reported; ε uses β_e,
 * "other terms" OT of the proof (with τ_ext = 0, as the controller knows no disturbance),
   so that V̇ ≤ −2ακ V + OT, and the precision (12)  ε = √(‖OT‖∞ / (2ακβ)),
 * power balance of Ḣ (11)/(13), with u1 = u_V + Nᵀτ0 applied:
@@ -63,6 +66,11 @@ def beta(M: np.ndarray, J: np.ndarray, kappa: float, alpha: float, mass: float) 
     p[nv:, :nv] = 0.5 * alpha * mass * J
     p[nv:, nv:] = np.eye(3)
     return float(np.linalg.eigvalsh(p)[0])
+
+
+def beta_schur(kappa: float, alpha: float, mass: float) -> float:
+    """β_e = 1 − κ m α²/2 = min over v of V(v, e)/‖e‖² (Λ = m I): the tight output bound."""
+    return float(1.0 - kappa * mass * alpha**2 / 2.0)
 
 
 def other_terms(v: np.ndarray, e: np.ndarray, u2: np.ndarray, J: np.ndarray,

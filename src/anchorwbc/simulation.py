@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from anchorwbc.controllers.base import ControlOutput, ControlReference, Controller
+from anchorwbc.controllers.base import Controller, ControlOutput, ControlReference
 from anchorwbc.recorder import Recorder
 from anchorwbc.robots.description import SIDES
 from anchorwbc.world import RobotState, World

@@ -95,7 +95,7 @@ class ProxqpSolver:
         n = problem.H.shape[0]
         eq = problem.equality
         A, b = problem.C[eq], problem.cu[eq]
-        Ci, l, u = problem.C[~eq], problem.cl[~eq], problem.cu[~eq]
+        Ci, lo, hi = problem.C[~eq], problem.cl[~eq], problem.cu[~eq]
         t0 = time.perf_counter()
         try:
             qp = self._proxsuite.proxqp.dense.QP(n, A.shape[0], Ci.shape[0], True)
@@ -104,7 +104,7 @@ class ProxqpSolver:
             qp.settings.max_iter = self.max_iter
             qp.settings.verbose = False
             big = 1e20
-            qp.init(problem.H, problem.g, A, b, Ci, np.maximum(l, -big), np.minimum(u, big),
+            qp.init(problem.H, problem.g, A, b, Ci, np.maximum(lo, -big), np.minimum(hi, big),
                     np.maximum(problem.lb, -big), np.minimum(problem.ub, big))
             qp.solve()
         except Exception as exc:

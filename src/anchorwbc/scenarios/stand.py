@@ -157,15 +157,18 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
 
 
 def certificate_summary(controller, a: dict[str, np.ndarray]) -> dict:
-    """β at the final configuration and the precision estimate ε of eq. (12) (Remark 4)."""
+    """β (λ_min P at the final configuration, and the tight β_e) and the precision ε of
+    eq. (12) estimated with ‖OT‖∞ over the executed trajectory (Remark 4)."""
     from anchorwbc import certificates as cert  # noqa: PLC0415 - small, local use
 
     model = controller.model
-    b = cert.beta(model.M, model.J, controller.config.kappa, controller.alpha, model.mass)
+    kappa, alpha = controller.config.kappa, controller.alpha
+    b = cert.beta(model.M, model.J, kappa, alpha, model.mass)
+    b_e = cert.beta_schur(kappa, alpha, model.mass)
     ot_max = float(np.nanmax(a["ot"]))
-    return {"beta": b, "ot_max": ot_max,
-            "epsilon_estimate_m": cert.precision(ot_max, controller.alpha,
-                                                 controller.config.kappa, b)}
+    return {"beta_min_eig_P": b, "beta_output": b_e, "ot_max": ot_max,
+            "epsilon_estimate_m": cert.precision(ot_max, alpha, kappa, b_e),
+            "epsilon_estimate_min_eig_P_m": cert.precision(ot_max, alpha, kappa, b)}
 
 
 def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
