@@ -1,4 +1,4 @@
-"""Whole-body controllers, chosen by name from one registry."""
+"""Whole-body controllers, chosen by name from one registry (``make_controller``)."""
 
 from anchorwbc.controllers.base import (
     ControlOutput,
@@ -7,7 +7,10 @@ from anchorwbc.controllers.base import (
     make_controller,
     register,
 )
-from anchorwbc.controllers.proposed import ProposedConfig, ProposedController, TaskWeights
+from anchorwbc.controllers.proposed import ProposedConfig, ProposedController
+from anchorwbc.controllers.standard import StandardConfig, StandardController
+from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 
 __all__ = ["ControlOutput", "ControlReference", "ProposedConfig", "ProposedController",
-           "TaskWeights", "controller_names", "make_controller", "register"]
+           "StandardConfig", "StandardController", "TaskWeights", "WbcConfig",
+           "WholeBodyController", "controller_names", "make_controller", "register"]

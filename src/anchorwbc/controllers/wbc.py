@@ -1,0 +1,165 @@
+"""Machinery shared by the QP-based whole-body controllers (proposed and standard).
+
+A :class:`WholeBodyController` keeps one :class:`~anchorwbc.qp.problem.WholeBodyQP` per
+contact structure (built on first use, refilled in place every step), solves it with the
+configured solver, and applies the documented fallback on a failed solve: the last
+successful torques are held and the failure is counted; after ``max_failures``
+consecutive failures the output is marked not ok.  Subclasses choose the layout, the
+constraint blocks and tasks, and what is logged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from anchorwbc.controllers.base import ControlOutput, ControlReference
+from anchorwbc.model import NominalModel
+from anchorwbc.qp.constraints import (
+    ContactConstraint,
+    DynamicsConstraint,
+    FrictionConstraint,
+    TorqueLimits,
+)
+from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.layout import VariableLayout
+from anchorwbc.qp.problem import WholeBodyQP
+from anchorwbc.qp.solver import QPResult, make_solver
+from anchorwbc.qp.tasks import (
+    AngularMomentumTask,
+    PostureTask,
+    Regularization,
+    SwingFootTask,
+    TorsoOrientationTask,
+)
+
+
+@dataclass
+class TaskWeights:
+    """Weights and gains of the lower-priority tasks: identical for every controller."""
+
+    swing: SwingFootTask = field(default_factory=SwingFootTask)
+    torso: TorsoOrientationTask = field(default_factory=TorsoOrientationTask)
+    angular_momentum: AngularMomentumTask = field(default_factory=AngularMomentumTask)
+    posture: PostureTask = field(default_factory=PostureTask)
+    reg_qdd: float = 1e-4
+    reg_tau: float = 1e-5
+    reg_f: float = 1e-5
+
+    def tasks(self) -> list:
+        return [self.swing, self.torso, self.angular_momentum, self.posture,
+                Regularization("qdd", self.reg_qdd), Regularization("tau", self.reg_tau),
+                Regularization("f", self.reg_f)]
+
+
+@dataclass
+class WbcConfig:
+    """Parameters common to all QP whole-body controllers."""
+
+    control_rate: float = 200.0  # Hz
+    solver: str = "daqp"
+    mu: float = 0.7  # friction coefficient assumed by the controller (pyramid inscribed)
+    fz_min: float = 0.0  # N per sole corner
+    torque_scale: float = 1.0
+    max_failures: int = 20
+    weights: TaskWeights = field(default_factory=TaskWeights)
+
+    def validate(self) -> None:
+        if self.control_rate <= 0:
+            raise ValueError("control_rate must be positive")
+        if self.mu <= 0:
+            raise ValueError("mu must be positive")
+        if not 0 < self.torque_scale <= 1.0:
+            raise ValueError("torque_scale must be in (0, 1]")
+
+
+class WholeBodyController:
+    """Base class: QP per contact structure, solve, fallback (see module docstring)."""
+
+    name = "wbc"
+
+    def __init__(self, model: NominalModel, config: WbcConfig) -> None:
+        config.validate()
+        self.config = config
+        self.model = model
+        self.control_dt = 1.0 / config.control_rate
+        self.solver = make_solver(config.solver)
+        self._qps: dict[tuple[str, ...], WholeBodyQP] = {}
+        self._last_tau = np.zeros(model.nu)
+        self.failures = 0
+        self.consecutive_failures = 0
+
+    # -- hooks for subclasses -------------------------------------------------------------
+    def layout(self, stance: tuple[str, ...]) -> VariableLayout:
+        raise NotImplementedError
+
+    def extra_constraints(self) -> list:
+        """Equality/inequality blocks besides dynamics, contacts and friction."""
+        return []
+
+    def primary_tasks(self) -> list:
+        return []
+
+    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
+        """References and context fields for this step (model already updated)."""
+        raise NotImplementedError
+
+    def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
+        """Post-solve bookkeeping; returns the step's log entries."""
+        return {}
+
+    # -- shared ---------------------------------------------------------------------------
+    def qp_for(self, stance: tuple[str, ...]) -> WholeBodyQP:
+        """The QP of one contact structure, built on first use and reused after."""
+        if stance not in self._qps:
+            friction = FrictionConstraint(self.config.mu, self.config.fz_min)
+            self._qps[stance] = WholeBodyQP(
+                self.layout(stance),
+                [DynamicsConstraint(), *self.extra_constraints(), ContactConstraint(),
+                 friction],
+                [TorqueLimits(self.config.torque_scale), friction],
+                [*self.primary_tasks(), *self.config.weights.tasks()],
+            )
+        return self._qps[stance]
+
+    def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
+        self.model.update(q, v)
+        self._last_tau = self.model.tau_g[6:].copy()
+        self.failures = 0
+        self.consecutive_failures = 0
+
+    def step(self, q: np.ndarray, v: np.ndarray, t: float,
+             ref: ControlReference) -> ControlOutput:
+        self.model.update(q, v)
+        refs, extras = self.prepare(ref)
+        qp = self.qp_for(ref.stance)
+        ctx = QPContext(self.model, qp.layout, refs, **extras)
+        result = self.solver.solve(qp.assemble(ctx))
+        lay = qp.layout
+        if result.ok:
+            x = result.x
+            tau = x[lay.tau].copy()
+            self._last_tau = tau
+            self.consecutive_failures = 0
+        else:
+            x = np.zeros(lay.n)
+            tau = self._last_tau.copy()
+            self.failures += 1
+            self.consecutive_failures += 1
+        log = self.finish(ctx, x, result)
+        log.setdefault("tau_sq", float(tau @ tau))
+        return ControlOutput(
+            tau=tau, ok=result.ok or self.consecutive_failures <= self.config.max_failures,
+            status=result.status, solve_time_us=result.solve_time_us,
+            fallback=not result.ok, forces=x[lay.f].copy(), qdd=x[lay.qdd].copy(), log=log,
+        )
+
+    def applied_input(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
+        """u1 = Sᵀτ + Σ J_cjᵀ f_cj of eq. (7) for a solution x."""
+        lay = ctx.layout
+        u1 = np.zeros(self.model.nv)
+        u1[6:] = x[lay.tau]
+        for side in lay.stance:
+            u1 += ctx.contact_jacobian_t(side) @ x[lay.foot_forces(side)]
+        return u1
