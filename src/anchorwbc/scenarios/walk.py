@@ -1,0 +1,185 @@
+"""Walking on a LIP plan from footsteps (paper Section IV; Fig. 5 layout).
+
+Pipeline: footstep plan (:mod:`anchorwbc.planning.footsteps`) → LIP CoM/ZMP plan by ZMP
+preview control (:mod:`anchorwbc.planning.lip_plan`) → gait schedule with swing
+trajectories and contact blending (:mod:`anchorwbc.planning.gait`) → whole-body controller
+chosen by name → world.
+
+The robot starts in its nominal standing posture with the CoM at about 0.95 m; the LIP
+plan is at constant height h above the ground.  During the initial double support the
+template's height offset moves from the start CoM height to h by a minimum-jerk profile (so
+that y3 does not start with a step in z); from then on y3 is the LIP plan.
+
+Presets (both controllers use the same one): ``default`` — 8 steps, step length 0.5 m (the
+swing foot's travel; feet land 0.25 m apart in steady walking, as in the paper's reference
+code), width 0.276 m, 1.0 s single and 1.0 s double support, swing apex 0.10 m, CoM height
+1.00 m; ``fast`` — 0.4 m, 0.8 s single, 0.2 s double support.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from anchorwbc.controllers import ControlReference, make_controller
+from anchorwbc.controllers.wbc import WbcConfig
+from anchorwbc.model import NominalModel
+from anchorwbc.planning.footsteps import FootstepPlan, straight_plan
+from anchorwbc.planning.gait import GaitSchedule
+from anchorwbc.planning.lip_plan import LipPlan, plan_lip
+from anchorwbc.qp.context import SwingTarget
+from anchorwbc.recorder import Recorder
+from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.scenarios.stand import min_jerk
+from anchorwbc.simulation import RunResult, run_closed_loop
+from anchorwbc.world import RobotState, World, WorldConfig
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    n_steps: int = 8
+    step_length: float = 0.5  # m, swing-foot travel of a full step
+    step_width: float = 0.276  # m
+    single_support: float = 1.0  # s
+    double_support: float = 1.0  # s
+    initial_double_support: float = 1.0  # s
+    final_double_support: float = 2.0  # s
+    apex_height: float = 0.10  # m
+    com_height: float = 1.00  # m above the ground
+
+
+PRESETS: dict[str, GaitParams] = {
+    "default": GaitParams(),
+    "fast": GaitParams(step_length=0.4, single_support=0.8, double_support=0.2),
+}
+
+
+@dataclass
+class WalkConfig:
+    controller: str = "proposed"
+    gait: GaitParams = field(default_factory=GaitParams)
+    seconds: float | None = None  # default: the whole plan
+    world_rate: float = 1000.0
+    control_rate: float = 200.0
+    early_touchdown: bool = False
+    controller_config: WbcConfig | None = None
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class WalkReference:
+    """Turns the gait schedule and LIP plan into per-step controller references."""
+
+    def __init__(self, gait: GaitSchedule, lip: LipPlan, z_start: float, ramp_s: float,
+                 world: World | None = None):
+        self.gait, self.lip, self.world = gait, lip, world
+        self.z_offset = z_start - lip.p[0, 2]
+        self.ramp_s = max(ramp_s, 1e-6)
+
+    def __call__(self, t: float, state: RobotState) -> ControlReference:
+        if self.gait.early_touchdown and self.world is not None:
+            for side in SIDES:
+                if state.feet[side].in_contact:
+                    pos, rot = self.world.sole_pose(side)
+                    self.gait.report_contact(t, side, True, position=pos,
+                                             yaw=float(np.arctan2(rot[1, 0], rot[0, 0])))
+        phase = self.gait.phase(t)
+        p, v, a = (np.array(x, dtype=float) for x in self.lip.sample(t))
+        s, ds = min_jerk(t / self.ramp_s)
+        p[2] += self.z_offset * (1.0 - s)
+        v[2] -= self.z_offset * ds / self.ramp_s
+        stance = tuple(side for side in SIDES if side in phase.stance)
+        swing = {}
+        if phase.swing is not None and phase.swing_sample is not None:
+            sm = phase.swing_sample
+            swing[phase.swing] = SwingTarget(
+                pos=np.asarray(sm.pos), vel=np.asarray(sm.vel), acc=np.asarray(sm.acc),
+                rot=_rz(sm.yaw), ang_vel=np.array([0.0, 0.0, sm.yaw_rate]),
+                ang_acc=np.array([0.0, 0.0, sm.yaw_acc]))
+        yaws = [phase.footholds[s_].yaw for s_ in stance] or [0.0]
+        load = {s_: float(phase.contact_weight[s_]) for s_ in stance}
+        return ControlReference(p_lip=p, v_lip=v, a_lip=a, stance=stance, swing=swing,
+                                load=load, torso_rot=_rz(float(np.mean(yaws))))
+
+
+@dataclass
+class WalkRun:
+    config: WalkConfig
+    plan: FootstepPlan
+    lip: LipPlan
+    result: RunResult
+    summary: dict
+
+
+def build_walk(config: WalkConfig):
+    """World, controller, plan, LIP plan, gait and reference of a walking run."""
+    desc = valkyrie()
+    world = World(desc, WorldConfig(timestep=1.0 / config.world_rate))
+    model = NominalModel(desc)
+    kwargs = {}
+    if config.controller_config is not None:
+        kwargs["config"] = config.controller_config
+    controller = make_controller(config.controller, model, **kwargs)
+    if controller.config.control_rate != config.control_rate:
+        controller.config = replace(controller.config, control_rate=config.control_rate)
+        controller.control_dt = 1.0 / config.control_rate
+    g = config.gait
+    mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
+    plan = straight_plan(
+        n_steps=g.n_steps, step_length=g.step_length, step_width=g.step_width,
+        single_support=g.single_support, double_support=g.double_support,
+        initial_double_support=g.initial_double_support,
+        final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
+    lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
+    gait = GaitSchedule(plan, apex_height=g.apex_height, early_touchdown=config.early_touchdown)
+    reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world)
+    return world, controller, plan, lip, gait, reference
+
+
+def run_walk(config: WalkConfig | None = None) -> WalkRun:
+    config = config or WalkConfig()
+    world, controller, plan, lip, gait, reference = build_walk(config)
+    seconds = config.seconds if config.seconds is not None else plan.t_end
+    recorder = Recorder()
+    result = run_closed_loop(world, controller, reference, seconds, recorder)
+    recorder.meta.update(scenario="walk", controller=controller.name)
+    summary = summarize_walk(recorder, result, plan, gait, controller.control_dt)
+    return WalkRun(config, plan, lip, result, summary)
+
+
+def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
+                   gait: GaitSchedule, dt: float) -> dict:
+    a = recorder.arrays()
+    t = a["t"]
+    t_last = float(t[-1])
+    done = [k for k, step in enumerate(plan.steps) if step.t_touchdown <= t_last]
+    errors = []
+    for k in done:
+        step = plan.steps[k]
+        i = int(np.searchsorted(t, step.t_touchdown + 0.3))
+        i = min(i, len(t) - 1)
+        errors.append(float(np.linalg.norm(a[f"{step.side}_sole"][i, :2]
+                                           - np.asarray(step.target.position)[:2])))
+    jumps = np.abs(np.diff(a["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(1)
+    return {
+        "fell": bool(result.fell),
+        "fall_reason": result.fall_reason,
+        "fall_time_s": result.fall_time,
+        "duration_s": t_last + dt,
+        "distance_m": float(a["pelvis"][-1, 0] - a["pelvis"][0, 0]),
+        "steps_completed": len(done) if not result.fell else sum(
+            1 for k in done if plan.steps[k].t_touchdown + 0.3 <= (result.fall_time or 0)),
+        "steps_planned": len(plan.steps),
+        "max_com_error_m": float(np.max(a["com_error"])),
+        "max_output_error_m": float(np.nanmax(a["output_error"])) if np.any(
+            np.isfinite(a["output_error"])) else None,
+        "max_foothold_error_m": float(max(errors)) if errors else None,
+        "max_torque_jump_nm": float(np.max(jumps)),
+        "qp_failures": int(result.qp_failures),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
+        "solve_time_median_us": float(np.median(a["solve_time_us"])),
+    }
