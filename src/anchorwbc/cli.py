@@ -49,6 +49,34 @@ def _cmd_stand(args: argparse.Namespace) -> int:
     return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
 
 
+def _cmd_walk(args: argparse.Namespace) -> int:
+    from dataclasses import replace  # noqa: PLC0415
+
+    from anchorwbc.scenarios.walk import PRESETS, WalkConfig, run_walk, write_outputs  # noqa
+
+    gait = PRESETS[args.preset]
+    overrides = {k: getattr(args, k) for k in ("n_steps", "step_length", "step_width",
+                                               "single_support", "double_support",
+                                               "apex_height", "com_height")
+                 if getattr(args, k) is not None}
+    gait = replace(gait, **overrides)
+    controller_config = _proposed_config(args) if args.controller == "proposed" else None
+    config = WalkConfig(controller=args.controller, gait=gait, seconds=args.seconds,
+                        world_rate=args.world_rate, control_rate=args.control_rate,
+                        early_touchdown=args.early_touchdown,
+                        controller_config=controller_config)
+    print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
+          f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
+    t0 = time.perf_counter()
+    run = run_walk(config)
+    wall = time.perf_counter() - t0
+    paths = write_outputs(run, args.out)
+    print(json.dumps(run.summary, indent=2))
+    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
+          f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="anchorwbc",
@@ -67,6 +95,27 @@ def build_parser() -> argparse.ArgumentParser:
     stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     _add_controller_options(stand)
     stand.set_defaults(func=_cmd_stand)
+
+    walk = sub.add_parser("walk", help="walk a footstep plan tracked through the LIP template")
+    walk.add_argument("--controller", default="proposed",
+                      help="registered controller: proposed (default) or standard")
+    walk.add_argument("--preset", choices=["default", "fast"], default="default",
+                      help="gait preset: default (8 x 0.5 m, 1 s + 1 s) or fast (0.4 m, 0.8+0.2 s)")
+    walk.add_argument("--n-steps", type=int, dest="n_steps")
+    walk.add_argument("--step-length", type=float, help="swing-foot travel per step [m]")
+    walk.add_argument("--step-width", type=float, help="lateral foot spacing [m]")
+    walk.add_argument("--single-support", type=float, help="single-support time [s]")
+    walk.add_argument("--double-support", type=float, help="double-support time [s]")
+    walk.add_argument("--apex-height", type=float, help="swing apex height [m]")
+    walk.add_argument("--com-height", type=float, help="LIP CoM height [m]")
+    walk.add_argument("--seconds", type=float, default=None,
+                      help="duration [s] (default: the whole plan)")
+    walk.add_argument("--early-touchdown", action="store_true",
+                      help="switch a swing foot to stance when it touches down early")
+    walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
+    walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_controller_options(walk)
+    walk.set_defaults(func=_cmd_walk)
     return parser
 
 

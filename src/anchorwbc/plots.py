@@ -38,3 +38,56 @@ def plot_stand(a: dict[str, np.ndarray], target: np.ndarray, path: str | Path) -
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_walk(a: dict[str, np.ndarray], footholds: list[tuple[str, np.ndarray, float]],
+              foot_size: tuple[float, float], zmp: np.ndarray | None, path: str | Path,
+              title: str = "Walking") -> Path:
+    """Walking run: CoM y1/y2/y3 and the LIP ZMP in the ground plane with the footholds;
+    CoM height over time (like Fig. 5); the storage function V over time."""
+    from matplotlib.patches import Rectangle  # noqa: PLC0415
+
+    t = a["t"]
+    fig = plt.figure(figsize=(12, 7), constrained_layout=True)
+    grid = fig.add_gridspec(2, 2)
+    ax = fig.add_subplot(grid[0, :])
+    for side, pos, yaw in footholds:
+        length, width = foot_size
+        rect = Rectangle((pos[0] - length / 2, pos[1] - width / 2), length, width,
+                         angle=np.degrees(yaw), rotation_point="center", fill=False,
+                         color="C3" if side == "right" else "C2", lw=1.0)
+        ax.add_patch(rect)
+    ax.plot(a["y1"][:, 0], a["y1"][:, 1], label="y1 (true CoM)")
+    if np.any(np.isfinite(a["y2"])):
+        ax.plot(a["y2"][:, 0], a["y2"][:, 1], "--", label="y2 (CoM model)")
+    ax.plot(a["y3"][:, 0], a["y3"][:, 1], ":", label="y3 (LIP)")
+    if zmp is not None:
+        ax.plot(zmp[:, 0], zmp[:, 1], color="k", lw=0.7, alpha=0.6, label="LIP ZMP")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=8, ncol=4, loc="upper left")
+    ax.set_title("ground plane: CoM, ZMP and footholds (green left, red right)")
+    ax = fig.add_subplot(grid[1, 0])
+    ax.plot(t, a["y1"][:, 2], label="y1")
+    if np.any(np.isfinite(a["y2"])):
+        ax.plot(t, a["y2"][:, 2], "--", label="y2")
+    ax.plot(t, a["y3"][:, 2], ":", label="y3")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("CoM height [m]")
+    ax.set_title("CoM height (cf. Fig. 5)")
+    ax.legend(fontsize=8)
+    ax = fig.add_subplot(grid[1, 1])
+    if np.any(np.isfinite(a["V"])):
+        ax.plot(t, a["V"])
+        ax.set_ylabel("V (9) [m²]")
+        ax.set_title("storage function")
+    else:
+        ax.plot(t, a["tau_sq"])
+        ax.set_ylabel("τᵀτ [N² m²]")
+        ax.set_title("squared torques (no storage function for this controller)")
+    ax.set_xlabel("t [s]")
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -183,3 +183,27 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
     }
+
+
+def write_outputs(run: WalkRun, out) -> dict:
+    """Write ``log.npz``, ``summary.json`` and ``walk.png`` into ``out``."""
+    import json  # noqa: PLC0415
+    from dataclasses import asdict  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from anchorwbc.plots import plot_walk  # noqa: PLC0415
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"log": run.result.recorder.save(out / "log.npz"),
+             "summary": out / "summary.json", "figure": out / "walk.png"}
+    cfg = asdict(run.config)
+    cfg.pop("controller_config", None)
+    paths["summary"].write_text(json.dumps({**run.summary, "config": cfg}, indent=2))
+    holds = [(s.side, np.asarray(s.target.position), s.target.yaw) for s in run.plan.steps]
+    holds += [(h.side, np.asarray(h.position), h.yaw)
+              for h in (run.plan.initial_left, run.plan.initial_right)]
+    geometry = run.plan.geometry
+    plot_walk(run.result.recorder.arrays(), holds, (geometry.length, geometry.width),
+              run.lip.zmp, paths["figure"], title=f"Walking, {run.config.controller} controller")
+    return paths

@@ -1,0 +1,101 @@
+"""Walking: both controllers through the registry, the fall detector, the walk command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from anchorwbc.cli import main
+from anchorwbc.controllers import ControlReference, controller_names, make_controller
+from anchorwbc.model import NominalModel
+from anchorwbc.scenarios.walk import PRESETS, WalkConfig, run_walk
+from anchorwbc.simulation import FallCriteria, fall_reason, run_closed_loop
+from anchorwbc.world import World
+
+
+def test_registry_has_both_controllers(desc):
+    assert {"proposed", "standard"} <= set(controller_names())
+    for name in ("proposed", "standard"):
+        ctrl = make_controller(name, NominalModel(desc))
+        assert ctrl.name == name
+    with pytest.raises(ValueError, match="unknown controller"):
+        make_controller("nonesuch", NominalModel(desc))
+
+
+@pytest.mark.parametrize("controller", ["proposed", "standard"])
+def test_first_steps_without_falling(controller):
+    """4.5 s of the default plan: two steps (1.0-2.0 s and 3.0-4.0 s swings)."""
+    run = run_walk(WalkConfig(controller=controller, seconds=4.5))
+    s = run.summary
+    assert not s["fell"], s["fall_reason"]
+    assert s["steps_completed"] == 2
+    assert s["max_foothold_error_m"] < 0.02
+    assert s["qp_failures"] == 0
+    assert s["max_torque_jump_nm"] < 350.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["default", "fast"])
+@pytest.mark.parametrize("controller", ["proposed", "standard"])
+def test_whole_plan(controller, preset):
+    run = run_walk(WalkConfig(controller=controller, gait=PRESETS[preset]))
+    s = run.summary
+    assert not s["fell"], s["fall_reason"]
+    assert s["steps_completed"] == 8
+    assert s["distance_m"] > 1.3
+
+
+class _Zero:
+    """A 'controller' that sends zero torques (the robot collapses)."""
+
+    name = "zero"
+
+    def __init__(self, model):
+        self.model, self.control_dt = model, 0.005
+
+    def reset(self, q, v, t):
+        pass
+
+    def step(self, q, v, t, ref):
+        from anchorwbc.controllers.base import ControlOutput
+
+        return ControlOutput(np.zeros(30), True, "zero", 0.0, False, np.zeros(0),
+                             np.zeros(36))
+
+
+def _hold(t, state):
+    return ControlReference(np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def test_fall_detector_fires_on_collapse(desc):
+    world = World(desc)
+    result = run_closed_loop(world, _Zero(NominalModel(desc)), _hold, 4.0)
+    assert result.fell
+    assert result.fall_time is not None and result.fall_time < 4.0
+    assert result.fall_reason
+
+
+def test_fall_detector_silent_while_standing(desc):
+    world = World(desc)
+    ctrl = make_controller("proposed", NominalModel(desc))
+    com = world.com()
+
+    def ref(t, state):
+        return ControlReference(com, np.zeros(3), np.zeros(3))
+
+    result = run_closed_loop(world, ctrl, ref, 1.5)
+    assert not result.fell
+    assert fall_reason(world, FallCriteria()) is None
+
+
+def test_walk_cli_writes_summary(tmp_path):
+    out = tmp_path / "walk"
+    assert main(["walk", "--controller", "standard", "--seconds", "1.2", "--out",
+                 str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("fell", "fall_reason", "distance_m", "steps_completed", "max_com_error_m",
+                "max_foothold_error_m", "max_torque_jump_nm", "qp_failures"):
+        assert key in summary
+    assert (out / "walk.png").stat().st_size > 10_000
