@@ -31,7 +31,7 @@ from anchorwbc.qp.tasks.com_acceleration import ComAccelerationTask
 @dataclass
 class StandardConfig(WbcConfig):
     kp: float = 100.0  # K_p of (22) [1/s^2]
-    kv: float = 20.0  # K_v of (22) [1/s]
+    kv: float = 10.0  # K_v of (22) [1/s]
     com_weight: float = 1e3  # w_com [(m/s^2)^-2]
 
     def validate(self) -> None:
