@@ -16,6 +16,7 @@ Columns (one row per control step; SI units):
 ``com_error``       (N,)     ‖y1 − y3‖ (true CoM) [m]
 ``tau``             (N, nu)  joint torques sent to the world [N m]
 ``tau_sq``          (N,)     τᵀτ [N² m²]
+``push``            (N, 3)   external push force acting on the robot [N]
 ``p_null``          (N,)     vᵀ(u1 − u_V) = vᵀNᵀτ0, null-space power [W]
 ``p_int``           (N,)     vᵀNᵀτ0 − vᵀK_D v, net internal power [W]
 ``supply``          (N,)     (J K_D v − 2κe)ᵀu2 [W], supply rate of (13)

@@ -54,6 +54,7 @@ class RunResult:
     fall_reason: str | None
     fall_time: float | None
     qp_failures: int
+    world: World | None = None
 
 
 def run_closed_loop(
@@ -65,19 +66,27 @@ def run_closed_loop(
     criteria: FallCriteria | None = None,
     stop_on_fall: bool = True,
     on_step: Callable[[float, ControlOutput], None] | None = None,
+    estimator: Callable[[RobotState], RobotState] | None = None,
+    stop_when: Callable[[World], bool] | None = None,
 ) -> RunResult:
-    """Run ``seconds`` of closed-loop control from the world's current state."""
+    """Run ``seconds`` of closed-loop control from the world's current state.
+
+    The controller sees ``estimator(state)`` (default: the true state); the reference
+    (planner) sees the true state's contact flags.  ``stop_when(world)`` ends the run early
+    (e.g. a success condition)."""
     recorder = Recorder() if recorder is None else recorder
     criteria = criteria or FallCriteria()
     substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
-    state = world.state()
+    estimate = estimator or (lambda s: s)
+    state = estimate(world.state())
     controller.reset(state.q, state.v, state.t)
     n_steps = int(round(seconds / (substeps * world.model.opt.timestep)))
     fell, reason, fall_time, failures = False, None, None, 0
     for _ in range(n_steps):
         state = world.state()
         ref = reference(state.t, state)
-        out = controller.step(state.q, state.v, state.t, ref)
+        seen = estimate(state)
+        out = controller.step(seen.q, seen.v, seen.t, ref)
         failures += int(out.fallback)
         _record(recorder, world, state, ref, out)
         if on_step is not None:
@@ -91,7 +100,9 @@ def run_closed_loop(
             fell, fall_time = True, world.time
             if stop_on_fall:
                 break
-    return RunResult(recorder, fell, reason, fall_time, failures)
+        if stop_when is not None and stop_when(world):
+            break
+    return RunResult(recorder, fell, reason, fall_time, failures, world)
 
 
 def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReference,
@@ -106,6 +117,7 @@ def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReferenc
         u2_des=log.get("u2_des", np.full(3, np.nan)), V=log.get("V", np.nan),
         H=log.get("H", np.nan), output_error=log.get("output_error", np.nan),
         com_error=float(np.linalg.norm(y1 - ref.p_lip)), tau=out.tau,
+        push=world.push_force(state.t),
         tau_sq=float(out.tau @ out.tau), p_null=log.get("p_null", np.nan),
         p_int=log.get("p_int", np.nan), supply=log.get("supply", np.nan),
         ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),

@@ -21,15 +21,38 @@ import mujoco
 import numpy as np
 
 from anchorwbc.robots.description import SIDES, RobotDescription
-from anchorwbc.robots.mjcf import FLOOR, ContactParams, build_model, nominal_qpos
+from anchorwbc.robots.mjcf import FLOOR, ContactParams, TerrainBox, build_model, nominal_qpos
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external force [N] (world frame) on a body from ``start`` for ``duration`` [s],
+    applied at the body's centre of mass."""
+
+    force: tuple[float, float, float]
+    start: float
+    duration: float
+    body: str = "torso"
+
+    def active(self, t: float) -> bool:
+        return self.start <= t < self.start + self.duration
 
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """Settings of the simulated world."""
+    """Settings of the simulated world (all disturbances live here, never in the controller).
+
+    ``link_masses`` replaces the masses [kg] of the named links in the *true* model (their
+    rotational inertias are scaled by the same factor, i.e. the density changes); the
+    controller keeps its nominal model.  ``terrain`` adds fixed boxes on the ground;
+    ``pushes`` are external forces applied during the run.
+    """
 
     timestep: float = 0.001  # s
     contact: ContactParams = field(default_factory=ContactParams)
+    terrain: tuple[TerrainBox, ...] = ()
+    pushes: tuple[Push, ...] = ()
+    link_masses: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -58,14 +81,32 @@ class World:
         self.desc = desc
         self.config = config or WorldConfig()
         self.model = build_model(desc, world=True, timestep=self.config.timestep,
-                                 contact=self.config.contact)
+                                 contact=self.config.contact, terrain=self.config.terrain)
         self.data = mujoco.MjData(self.model)
+        self._perturb_masses(self.config.link_masses)
         self._floor_geoms = {self.model.geom(FLOOR).id}
+        self._push_bodies = {p.body: self.model.body(p.body).id for p in self.config.pushes}
         self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
         self._root = self.model.body(desc.root).id
         self._force6 = np.zeros(6)
         self.reset()
+
+    def _perturb_masses(self, masses: tuple[tuple[str, float], ...]) -> None:
+        for name, mass in masses:
+            if mass <= 0.0:
+                raise ValueError(f"link mass of {name!r} must be positive, got {mass}")
+            bid = self.model.body(name).id
+            scale = mass / self.model.body_mass[bid]
+            self.model.body_mass[bid] = mass
+            self.model.body_inertia[bid] *= scale
+        if masses:
+            mujoco.mj_setConst(self.model, self.data)  # subtree masses etc.
+
+    @property
+    def total_mass(self) -> float:
+        """True total mass [kg] of the simulated robot."""
+        return float(np.sum(self.model.body_mass))
 
     # -- state ------------------------------------------------------------------------
     def reset(self, qpos: np.ndarray | None = None) -> None:
@@ -120,6 +161,28 @@ class World:
     # -- stepping ---------------------------------------------------------------------
     def step(self, tau: np.ndarray, n: int = 1) -> None:
         """Apply joint torques ``tau`` [N m] (table joint order, clipped to the motors'
-        limits) and advance ``n`` time steps."""
+        limits) and advance ``n`` time steps; scheduled pushes act on the exact steps."""
         self.data.ctrl[:] = tau
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        if not self.config.pushes:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        for _ in range(n):
+            self._apply_pushes(self.data.time)
+            mujoco.mj_step(self.model, self.data)
+        self._apply_pushes(self.data.time)
+
+    def _apply_pushes(self, t: float) -> None:
+        xfrc = self.data.xfrc_applied
+        xfrc[:] = 0.0
+        for push in self.config.pushes:
+            if push.active(t):
+                xfrc[self._push_bodies[push.body], 0:3] += push.force
+
+    def push_force(self, t: float | None = None) -> np.ndarray:
+        """Total external push force [N] acting at time t (default: now)."""
+        t = self.time if t is None else t
+        total = np.zeros(3)
+        for push in self.config.pushes:
+            if push.active(t):
+                total += push.force
+        return total

@@ -14,6 +14,7 @@ in the child frame; z is up.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -148,7 +149,7 @@ def _shape_from_visual(entry: dict) -> LinkShape | None:
 def load_description(path: str | Path) -> RobotDescription:
     """Load a figures table in the valkyrie30.yaml layout (see module docstring)."""
     with open(path, encoding="utf-8") as fh:
-        table = yaml.safe_load(fh)
+        table = _safe_load(fh)
     return _from_table(table)
 
 
@@ -206,16 +207,23 @@ def _from_table(table: dict) -> RobotDescription:
     )
 
 
+def _safe_load(stream):
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return yaml.load(stream, Loader=loader)  # noqa: S506 - a safe loader
+
+
+@lru_cache(maxsize=1)
 def valkyrie() -> RobotDescription:
     """The built-in 30-joint Valkyrie (NASA val_description figures, via Drake).
 
-    The nominal posture is the table's fixed point (knees bent 1.205 rad) with the ankle
-    pitch set to -(hip pitch + knee pitch) = -0.715 rad (table: -0.71) so that the soles
-    are exactly flat when the pelvis is level.
+    The description is cached: treat it as immutable (derive perturbed copies with
+    ``dataclasses.replace``).  The nominal posture is the table's fixed point (knees bent
+    1.205 rad) with the ankle pitch set to -(hip pitch + knee pitch) = -0.715 rad (table:
+    -0.71) so that the soles are exactly flat when the pelvis is level.
     """
     ref = resources.files("anchorwbc.robots").joinpath("data/valkyrie30.yaml")
     with ref.open("r", encoding="utf-8") as fh:
-        desc = _from_table(yaml.safe_load(fh))
+        desc = _from_table(_safe_load(fh))
     posture = dict(desc.nominal_joint_positions)
     for side in SIDES:
         posture[f"{side}AnklePitch"] = -(posture[f"{side}HipPitch"] + posture[f"{side}KneePitch"])

@@ -34,6 +34,15 @@ FLOOR = "floor"
 
 
 @dataclass(frozen=True)
+class TerrainBox:
+    """A box fixed to the ground (e.g. a brick): centre [m], half-sizes [m], yaw [rad]."""
+
+    center: tuple[float, float, float]
+    half_size: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
 class ContactParams:
     """Ground contact of the world model.
 
@@ -156,8 +165,12 @@ def build_mjcf(
     timestep: float = 0.001,
     contact: ContactParams | None = None,
     base_height: float = 1.0,
+    terrain: tuple[TerrainBox, ...] = (),
 ) -> str:
-    """Generate the MJCF text of the robot (see module docstring for the two flavours)."""
+    """Generate the MJCF text of the robot (see module docstring for the two flavours).
+
+    ``terrain`` boxes are added to the world flavour as static geoms of the ground's
+    collision class (named ``terrain_<i>``)."""
     contact = contact or ContactParams()
     root = ET.Element("mujoco", {"model": desc.name if world else f"{desc.name}_nominal"})
     ET.SubElement(root, "compiler", {"angle": "radian", "inertiafromgeom": "false",
@@ -186,6 +199,11 @@ def build_mjcf(
         ET.SubElement(worldbody, "light", {"pos": "0 0 4", "dir": "0 0 -1", "directional": "true"})
         ET.SubElement(worldbody, "geom", {"name": FLOOR, "type": "plane", "size": "0 0 0.05",
                                           "material": "grid", "contype": "1", "conaffinity": "2"})
+        for i, box in enumerate(terrain):
+            ET.SubElement(worldbody, "geom", {
+                "name": f"terrain_{i}", "type": "box", "pos": _fmt(box.center),
+                "size": _fmt(box.half_size), "euler": _fmt([0.0, 0.0, box.yaw]),
+                "rgba": "0.7 0.35 0.25 1", "contype": "1", "conaffinity": "2"})
     base = ET.SubElement(worldbody, "body", {"name": desc.root, "pos": _fmt([0, 0, base_height])})
     ET.SubElement(base, "freejoint", {"name": FREE_JOINT})
     if world:

@@ -18,7 +18,7 @@ Reference profiles:
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,12 +36,13 @@ PAPER_TARGET = (-0.01, 0.05, 0.85)
 @dataclass
 class StandConfig:
     seconds: float = 4.0
-    target: tuple[float, float, float] = PAPER_TARGET  # m, feet frame
+    target: tuple[float, float, float] | None = PAPER_TARGET  # m, feet frame; None: hold
     reference: str = "smooth"  # "smooth" | "step"
     transition_s: float = 1.0
     controller: str = "proposed"
     world_rate: float = 1000.0  # Hz
-    controller_config: ProposedConfig = field(default_factory=ProposedConfig)
+    controller_config: ProposedConfig | None = None  # None: the controller's defaults
+    world_config: WorldConfig | None = None  # disturbances (e.g. pushes)
 
     def validate(self) -> None:
         if self.seconds <= 0:
@@ -50,7 +51,8 @@ class StandConfig:
             raise ValueError("reference must be 'smooth' or 'step'")
         if self.transition_s <= 0:
             raise ValueError("transition_s must be positive")
-        if self.world_rate < self.controller_config.control_rate:
+        rate = self.controller_config.control_rate if self.controller_config else 200.0
+        if self.world_rate < rate:
             raise ValueError("the world must step at least as fast as the controller")
 
 
@@ -82,6 +84,7 @@ class StandRun:
     result: RunResult
     summary: dict
     target_world: np.ndarray
+    controller: object = None
 
 
 def run_stand(config: StandConfig | None = None) -> StandRun:
@@ -89,27 +92,33 @@ def run_stand(config: StandConfig | None = None) -> StandRun:
     config = config or StandConfig()
     config.validate()
     desc = valkyrie()
-    world = World(desc, WorldConfig(timestep=1.0 / config.world_rate))
+    world_config = replace(config.world_config or WorldConfig(),
+                           timestep=1.0 / config.world_rate)
+    world = World(desc, world_config)
     model = NominalModel(desc)
-    controller = make_controller(config.controller, model, config=config.controller_config)
+    kwargs = {"config": config.controller_config} if config.controller_config else {}
+    controller = make_controller(config.controller, model, **kwargs)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
-    target = feet_mid + np.asarray(config.target, dtype=float)
+    if config.target is None:
+        target = world.com()
+    else:
+        target = feet_mid + np.asarray(config.target, dtype=float)
     reference = StandReference(world.com(), target, config.reference, config.transition_s)
     recorder = Recorder()
     result = run_closed_loop(world, controller, reference, config.seconds, recorder)
     recorder.meta.update(_meta(controller, config))
     summary = summarize_stand(recorder, result, target, controller)
-    return StandRun(config, result, summary, target)
+    return StandRun(config, result, summary, target, controller)
 
 
 def _meta(controller, config: StandConfig) -> dict:
     meta = {"scenario": "stand", "controller": controller.name,
-            "reference": config.reference, "control_rate": config.controller_config.control_rate,
+            "reference": config.reference, "control_rate": controller.config.control_rate,
             "world_rate": config.world_rate}
     if hasattr(controller, "alpha"):
         meta.update(alpha=controller.alpha, alpha_upper_schur=controller.alpha_bounds.schur,
                     alpha_upper_damping=controller.alpha_bounds.damping,
-                    kappa=config.controller_config.kappa, kd=config.controller_config.kd)
+                    kappa=controller.config.kappa, kd=controller.config.kd)
     return meta
 
 
@@ -133,17 +142,17 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "duration_s": float(a["t"][-1] + controller.control_dt),
         "final_com_error_m": float(np.linalg.norm(a["y1"][-1] - target)),
         "final_output_error_m": float(a["output_error"][-1]),
-        "v_peak": float(np.max(a["V"])),
-        "v_final": float(a["V"][-1]),
-        "v_final_over_peak": float(a["V"][-1] / max(np.max(a["V"]), 1e-300)),
+        "v_peak": _finite(np.max(a["V"])),
+        "v_final": _finite(a["V"][-1]),
+        "v_final_over_peak": _finite(a["V"][-1] / max(np.max(a["V"]), 1e-300)),
         "pelvis_height_change_m": float(a["pelvis"][-1, 2] - a["pelvis"][0, 2]),
         "com_height_change_m": float(a["y1"][-1, 2] - a["y1"][0, 2]),
         "feet_flat": feet_flat(recorder),
         "max_foot_slip_m": slip,
         "foot_lost_contact": bool(lost),
         "min_foot_contact_points": int(min(np.min(a[f"{s}_contacts"]) for s in SIDES)),
-        "p_int_max_w": float(np.nanmax(a["p_int"])),
-        "p_null_max_w": float(np.nanmax(a["p_null"])),
+        "p_int_max_w": _finite(np.max(a["p_int"])),
+        "p_null_max_w": _finite(np.max(a["p_null"])),
         "qp_failures": int(result.qp_failures),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
@@ -154,6 +163,12 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
                         ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
         summary.update(certificate_summary(controller, a))
     return summary
+
+
+def _finite(x) -> float | None:
+    """A float, or None (JSON null) where the controller logs no such quantity."""
+    x = float(x)
+    return x if np.isfinite(x) else None
 
 
 def certificate_summary(controller, a: dict[str, np.ndarray]) -> dict:
@@ -188,5 +203,6 @@ def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
 
 def _config_dict(config: StandConfig) -> dict:
     d = asdict(config)
-    d["target"] = list(config.target)
+    d["target"] = None if config.target is None else list(config.target)
+    d.pop("world_config", None)
     return d

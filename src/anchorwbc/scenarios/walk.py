@@ -115,10 +115,14 @@ class WalkRun:
     summary: dict
 
 
-def build_walk(config: WalkConfig):
-    """World, controller, plan, LIP plan, gait and reference of a walking run."""
+def build_walk(config: WalkConfig, world_config: WorldConfig | None = None):
+    """World, controller, plan, LIP plan, gait and reference of a walking run.
+
+    ``world_config`` carries the world's disturbances (terrain, pushes, masses); its time
+    step is replaced by ``1 / config.world_rate``."""
     desc = valkyrie()
-    world = World(desc, WorldConfig(timestep=1.0 / config.world_rate))
+    world_config = replace(world_config or WorldConfig(), timestep=1.0 / config.world_rate)
+    world = World(desc, world_config)
     model = NominalModel(desc)
     kwargs = {}
     if config.controller_config is not None:

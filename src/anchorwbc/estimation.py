@@ -1,0 +1,60 @@
+"""State estimation between the world and the controller.
+
+The world reads out the true state; an estimator turns it into what the controller sees.
+:class:`PerfectEstimator` passes it through; :class:`NoisyEstimator` adds the paper's
+Table I disturbance: independent Gaussian noise on the floating base's position (σ_p [m]),
+orientation (a random rotation vector of per-axis σ_r [rad], applied in the base frame) and
+linear velocity (σ_v [m/s], world frame).  Joint angles and rates are exact.  The noise is
+drawn from the estimator's own seeded generator, once per control step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from anchorwbc.world import RobotState
+
+
+class PerfectEstimator:
+    name = "perfect"
+
+    def __call__(self, state: RobotState) -> RobotState:
+        return state
+
+
+@dataclass
+class NoisyEstimator:
+    """Gaussian floating-base noise (Table I); standard deviations in SI units."""
+
+    sigma_p: float  # m
+    sigma_r: float  # rad
+    sigma_v: float  # m/s
+    seed: int = 0
+    name: str = "noisy"
+
+    def __post_init__(self) -> None:
+        if min(self.sigma_p, self.sigma_r, self.sigma_v) < 0:
+            raise ValueError("noise standard deviations must be non-negative")
+        self.rng = np.random.default_rng(self.seed)
+
+    def __call__(self, state: RobotState) -> RobotState:
+        q, v = state.q.copy(), state.v.copy()
+        noise = self.rng.standard_normal(9)
+        q[0:3] += self.sigma_p * noise[0:3]
+        dq = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(dq, *_axis_angle(self.sigma_r * noise[3:6]))
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, q[3:7], dq)
+        q[3:7] = quat / np.linalg.norm(quat)
+        v[0:3] += self.sigma_v * noise[6:9]
+        return replace(state, q=q, v=v)
+
+
+def _axis_angle(rotvec: np.ndarray) -> tuple[np.ndarray, float]:
+    angle = float(np.linalg.norm(rotvec))
+    if angle < 1e-15:
+        return np.array([1.0, 0.0, 0.0]), 0.0
+    return rotvec / angle, angle
