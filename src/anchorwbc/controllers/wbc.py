@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import time
+
 import numpy as np
 
 from anchorwbc.controllers.base import ControlOutput, ControlReference
@@ -89,6 +91,9 @@ class WholeBodyController:
         self._last_tau = np.zeros(model.nu)
         self.failures = 0
         self.consecutive_failures = 0
+        # wall-clock split of the last step [µs]: model terms, QP assembly (incl. the
+        # subclass's preparation), solve, and the whole step
+        self.timing = {"model_us": 0.0, "assembly_us": 0.0, "solve_us": 0.0, "step_us": 0.0}
 
     # -- hooks for subclasses -------------------------------------------------------------
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
@@ -131,11 +136,16 @@ class WholeBodyController:
 
     def step(self, q: np.ndarray, v: np.ndarray, t: float,
              ref: ControlReference) -> ControlOutput:
+        t0 = time.perf_counter()
         self.model.update(q, v)
+        t1 = time.perf_counter()
         refs, extras = self.prepare(ref)
         qp = self.qp_for(ref.stance)
         ctx = QPContext(self.model, qp.layout, refs, **extras)
-        result = self.solver.solve(qp.assemble(ctx))
+        problem = qp.assemble(ctx)
+        t2 = time.perf_counter()
+        result = self.solver.solve(problem)
+        t3 = time.perf_counter()
         lay = qp.layout
         if result.ok:
             x = result.x
@@ -149,6 +159,9 @@ class WholeBodyController:
             self.consecutive_failures += 1
         log = self.finish(ctx, x, result)
         log.setdefault("tau_sq", float(tau @ tau))
+        t4 = time.perf_counter()
+        self.timing.update(model_us=(t1 - t0) * 1e6, assembly_us=(t2 - t1) * 1e6,
+                           solve_us=(t3 - t2) * 1e6, step_us=(t4 - t0) * 1e6)
         return ControlOutput(
             tau=tau, ok=result.ok or self.consecutive_failures <= self.config.max_failures,
             status=result.status, solve_time_us=result.solve_time_us,
