@@ -23,6 +23,21 @@ def _add_controller_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mu", type=float, default=0.7, help="friction coefficient in the QP (0.7)")
 
 
+def _add_media_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("media")
+    g.add_argument("--video", metavar="FILE.mp4",
+                   help="render the run headless to an MP4 (tracking camera, real-time speed)")
+    g.add_argument("--viewer", action="store_true",
+                   help="open MuJoCo's interactive viewer (needs a display)")
+
+
+def _media(args: argparse.Namespace):
+    from anchorwbc.media import RunMedia  # noqa: PLC0415
+
+    media = RunMedia(video=args.video, viewer=args.viewer)
+    return media if media.active else None
+
+
 def _proposed_config(args: argparse.Namespace):
     from anchorwbc.controllers import ProposedConfig  # noqa: PLC0415
 
@@ -40,7 +55,7 @@ def _cmd_stand(args: argparse.Namespace) -> int:
     print(f"anchorwbc stand: {args.seconds:g} s, reference {args.reference}, "
           f"target {list(args.target)} m (feet frame)", file=sys.stderr)
     t0 = time.perf_counter()
-    run = run_stand(config)
+    run = run_stand(config, media=_media(args))
     wall = time.perf_counter() - t0
     paths = write_outputs(run, args.out)
     print(json.dumps(run.summary, indent=2))
@@ -68,7 +83,7 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
           f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
     t0 = time.perf_counter()
-    run = run_walk(config)
+    run = run_walk(config, media=_media(args))
     wall = time.perf_counter() - t0
     paths = write_outputs(run, args.out)
     print(json.dumps(run.summary, indent=2))
@@ -94,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
                        metavar=("X", "Y", "Z"), help="CoM target in the feet frame [m]")
     stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     _add_controller_options(stand)
+    _add_media_options(stand)
     stand.set_defaults(func=_cmd_stand)
 
     walk = sub.add_parser("walk", help="walk a footstep plan tracked through the LIP template")
@@ -115,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
     walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     _add_controller_options(walk)
+    _add_media_options(walk)
     walk.set_defaults(func=_cmd_walk)
     return parser
 
@@ -124,7 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as exc:
+    except (ValueError, RuntimeError) as exc:
         print(f"anchorwbc: error: {exc}", file=sys.stderr)
         return 2
 

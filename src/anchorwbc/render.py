@@ -230,7 +230,7 @@ class OffscreenRenderer:
         width, height: image size in pixels.
         camera: camera name or id in ``model``; ``None`` or ``-1`` for the default free camera.
         shadows, reflections: MuJoCo's shadow and floor-reflection passes.  Both on by default;
-            with software rendering, turning them off roughly doubles the frame rate.
+            with software rendering, shadows off doubles the frame rate, both off triples it.
         antialias: 4x multisampling (``model.vis.quality.offsamples`` = 4 instead of 0); about
             halves the frame rate in software rendering.
 

@@ -68,12 +68,14 @@ def run_closed_loop(
     on_step: Callable[[float, ControlOutput], None] | None = None,
     estimator: Callable[[RobotState], RobotState] | None = None,
     stop_when: Callable[[World], bool] | None = None,
+    observer: Callable[[World], None] | None = None,
 ) -> RunResult:
     """Run ``seconds`` of closed-loop control from the world's current state.
 
     The controller sees ``estimator(state)`` (default: the true state); the reference
     (planner) sees the true state's contact flags.  ``stop_when(world)`` ends the run early
-    (e.g. a success condition)."""
+    (e.g. a success condition); ``observer(world)`` is called after every control period
+    (video capture, viewer sync)."""
     recorder = Recorder() if recorder is None else recorder
     criteria = criteria or FallCriteria()
     substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
@@ -95,6 +97,8 @@ def run_closed_loop(
             fell, reason, fall_time = True, f"controller failure: {out.status}", state.t
             break
         world.step(out.tau, substeps)
+        if observer is not None:
+            observer(world)
         reason = fall_reason(world, criteria)
         if reason is not None:
             fell, fall_time = True, world.time

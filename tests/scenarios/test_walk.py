@@ -99,3 +99,22 @@ def test_walk_cli_writes_summary(tmp_path):
                 "max_foothold_error_m", "max_torque_jump_nm", "qp_failures"):
         assert key in summary
     assert (out / "walk.png").stat().st_size > 10_000
+
+
+def test_walk_cli_video(tmp_path):
+    """--video renders the run headless at real-time speed (30 frames per simulated s)."""
+    import av
+
+    out, video = tmp_path / "walk", tmp_path / "walk.mp4"
+    assert main(["walk", "--seconds", "0.5", "--out", str(out), "--video", str(video)]) == 0
+    with av.open(str(video)) as container:
+        frames = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+    assert 14 <= len(frames) <= 17
+    assert frames[0].shape == (360, 640, 3)
+
+
+def test_viewer_without_display_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["stand", "--seconds", "0.1", "--out", str(tmp_path), "--viewer"]) == 2
+    assert "display" in capsys.readouterr().err.lower()

@@ -10,9 +10,8 @@ constraint blocks and tasks, and what is logged.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 

@@ -208,7 +208,7 @@ def build_mjcf(
     ET.SubElement(base, "freejoint", {"name": FREE_JOINT})
     if world:
         ET.SubElement(base, "camera", {"name": "track", "mode": "trackcom",
-                                       "pos": "0.6 -3.2 0.5", "xyaxes": "1 0.2 0 0 0.1 1"})
+                                       "pos": "0.3 -4.2 0.1", "xyaxes": "1 0 0 0 0.12 1"})
     _add_body(base, desc, desc.root, world, contact)
     actuator = ET.SubElement(root, "actuator")
     for joint in desc.joints:

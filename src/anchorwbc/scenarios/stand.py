@@ -87,7 +87,7 @@ class StandRun:
     controller: object = None
 
 
-def run_stand(config: StandConfig | None = None) -> StandRun:
+def run_stand(config: StandConfig | None = None, media=None) -> StandRun:
     """Run the standing scenario and summarise it."""
     config = config or StandConfig()
     config.validate()
@@ -105,7 +105,13 @@ def run_stand(config: StandConfig | None = None) -> StandRun:
         target = feet_mid + np.asarray(config.target, dtype=float)
     reference = StandReference(world.com(), target, config.reference, config.transition_s)
     recorder = Recorder()
-    result = run_closed_loop(world, controller, reference, config.seconds, recorder)
+    observer = media.attach(world) if media is not None else None
+    try:
+        result = run_closed_loop(world, controller, reference, config.seconds, recorder,
+                                 observer=observer)
+    finally:
+        if media is not None:
+            media.close()
     recorder.meta.update(_meta(controller, config))
     summary = summarize_stand(recorder, result, target, controller)
     return StandRun(config, result, summary, target, controller)

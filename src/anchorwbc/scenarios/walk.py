@@ -144,12 +144,19 @@ def build_walk(config: WalkConfig, world_config: WorldConfig | None = None):
     return world, controller, plan, lip, gait, reference
 
 
-def run_walk(config: WalkConfig | None = None) -> WalkRun:
+def run_walk(config: WalkConfig | None = None, media=None) -> WalkRun:
+    """Run a walk; ``media`` (:class:`anchorwbc.media.RunMedia`) records video/opens a viewer."""
     config = config or WalkConfig()
     world, controller, plan, lip, gait, reference = build_walk(config)
     seconds = config.seconds if config.seconds is not None else plan.t_end
     recorder = Recorder()
-    result = run_closed_loop(world, controller, reference, seconds, recorder)
+    observer = media.attach(world) if media is not None else None
+    try:
+        result = run_closed_loop(world, controller, reference, seconds, recorder,
+                                 observer=observer)
+    finally:
+        if media is not None:
+            media.close()
     recorder.meta.update(scenario="walk", controller=controller.name)
     summary = summarize_walk(recorder, result, plan, gait, controller.control_dt)
     return WalkRun(config, plan, lip, result, summary)
