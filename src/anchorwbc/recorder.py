@@ -25,6 +25,7 @@ Columns (one row per control step; SI units):
 ``qp_ok``           (N,)     1 where the QP solved, 0 where the fallback acted
 ``pelvis``          (N, 3)   true pelvis position [m]
 ``left_sole``       (N, 3)   true left sole-frame position [m] (``right_sole`` likewise)
+``left_stance``     (N,)     1 where the controller treats the left foot as a contact
 ``left_contacts``   (N,)     number of contact points of the left sole (``right_…``)
 ``left_normal``     (N,)     summed normal force on the left sole [N] (``right_…``)
 ``left_tilt``       (N,)     angle of the left sole's normal to the vertical [rad]

@@ -127,6 +127,7 @@ def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReferenc
         ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),
         pelvis=world.data.xpos[world.model.body(world.desc.root).id].copy(),
         **{f"{s}_sole": soles[s][0] for s in SIDES},
+        **{f"{s}_stance": int(s in ref.stance) for s in SIDES},
         **{f"{s}_contacts": contacts[s].num_points for s in SIDES},
         **{f"{s}_normal": contacts[s].normal_force for s in SIDES},
         **{f"{s}_tilt": float(np.arccos(np.clip(soles[s][1][2, 2], -1.0, 1.0))) for s in SIDES},

@@ -47,6 +47,7 @@ class GaitParams:
     final_double_support: float = 2.0  # s
     apex_height: float = 0.10  # m
     com_height: float = 1.00  # m above the ground
+    blend_time: float = 0.1  # s, contact-force ramp before lift-off and after touchdown
 
 
 PRESETS: dict[str, GaitParams] = {
@@ -75,8 +76,9 @@ class WalkReference:
     """Turns the gait schedule and LIP plan into per-step controller references."""
 
     def __init__(self, gait: GaitSchedule, lip: LipPlan, z_start: float, ramp_s: float,
-                 world: World | None = None):
+                 world: World | None = None, control_dt: float = 0.0):
         self.gait, self.lip, self.world = gait, lip, world
+        self.control_dt = control_dt
         self.z_offset = z_start - lip.p[0, 2]
         self.ramp_s = max(ramp_s, 1e-6)
 
@@ -101,7 +103,10 @@ class WalkReference:
                 rot=_rz(sm.yaw), ang_vel=np.array([0.0, 0.0, sm.yaw_rate]),
                 ang_acc=np.array([0.0, 0.0, sm.yaw_acc]))
         yaws = [phase.footholds[s_].yaw for s_ in stance] or [0.0]
-        load = {s_: float(phase.contact_weight[s_]) for s_ in stance}
+        # contact blending looks one control period ahead: the torques are held for that
+        # period, so a foot about to lift off is already unloaded when it is released
+        ahead = self.gait.phase(t + self.control_dt).contact_weight if self.control_dt else {}
+        load = {s_: float(min(phase.contact_weight[s_], ahead.get(s_, 1.0))) for s_ in stance}
         return ControlReference(p_lip=p, v_lip=v, a_lip=a, stance=stance, swing=swing,
                                 load=load, torso_rot=_rz(float(np.mean(yaws))))
 
@@ -139,8 +144,10 @@ def build_walk(config: WalkConfig, world_config: WorldConfig | None = None):
         initial_double_support=g.initial_double_support,
         final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
-    gait = GaitSchedule(plan, apex_height=g.apex_height, early_touchdown=config.early_touchdown)
-    reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world)
+    gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
+                        early_touchdown=config.early_touchdown)
+    reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
+                              controller.control_dt)
     return world, controller, plan, lip, gait, reference
 
 
@@ -176,6 +183,12 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         errors.append(float(np.linalg.norm(a[f"{step.side}_sole"][i, :2]
                                            - np.asarray(step.target.position)[:2])))
     jumps = np.abs(np.diff(a["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(1)
+    switch = np.zeros(len(jumps), dtype=bool)
+    for side in SIDES:
+        change = np.flatnonzero(np.diff(a[f"{side}_stance"]) != 0)
+        for i in change:  # the step of the switch and the one after it
+            switch[max(i - 1, 0):i + 2] = True
+    switch_jump = float(np.max(jumps[switch])) if np.any(switch) else 0.0
     return {
         "fell": bool(result.fell),
         "fall_reason": result.fall_reason,
@@ -189,7 +202,8 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         "max_output_error_m": float(np.nanmax(a["output_error"])) if np.any(
             np.isfinite(a["output_error"])) else None,
         "max_foothold_error_m": float(max(errors)) if errors else None,
-        "max_torque_jump_nm": float(np.max(jumps)),
+        "max_torque_jump_nm": switch_jump,
+        "max_torque_jump_any_step_nm": float(np.max(jumps)),
         "qp_failures": int(result.qp_failures),
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
