@@ -118,3 +118,30 @@ def test_viewer_without_display_is_a_clear_error(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["stand", "--seconds", "0.1", "--out", str(tmp_path), "--viewer"]) == 2
     assert "display" in capsys.readouterr().err.lower()
+
+
+def test_curved_walk_and_plan_file(tmp_path):
+    """A curved plan (15°/step) is walked; the same plan saved to JSON walks identically."""
+    from anchorwbc.planning.footsteps import save_plan
+    from anchorwbc.scenarios.walk import build_walk
+
+    config = WalkConfig(turn_per_step=np.radians(15.0), seconds=4.5)
+    run = run_walk(config)
+    assert not run.summary["fell"]
+    assert run.summary["steps_completed"] == 2
+    _, _, plan, *_ = build_walk(config)
+    assert abs(plan.steps[1].target.yaw - np.radians(30.0)) < 1e-9
+    path = tmp_path / "plan.json"
+    save_plan(plan, path)
+    again = run_walk(WalkConfig(plan_file=str(path), seconds=4.5))
+    np.testing.assert_allclose(again.result.recorder.arrays()["tau"],
+                               run.result.recorder.arrays()["tau"], atol=1e-6)
+
+
+def test_plan_file_must_start_at_the_feet(tmp_path):
+    from anchorwbc.planning.footsteps import save_plan, straight_plan
+
+    path = tmp_path / "far.json"
+    save_plan(straight_plan(start_position=(3.0, 0.0, 0.0)), path)
+    with pytest.raises(ValueError, match="initial left foothold"):
+        run_walk(WalkConfig(plan_file=str(path), seconds=0.1))

@@ -25,7 +25,7 @@ import numpy as np
 from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.controllers.wbc import WbcConfig
 from anchorwbc.model import NominalModel
-from anchorwbc.planning.footsteps import FootstepPlan, straight_plan
+from anchorwbc.planning.footsteps import FootstepPlan, curved_plan, load_plan
 from anchorwbc.planning.gait import GaitSchedule
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.qp.context import SwingTarget
@@ -65,6 +65,8 @@ class WalkConfig:
     control_rate: float = 200.0
     early_touchdown: bool = False
     controller_config: WbcConfig | None = None
+    turn_per_step: float = 0.0  # rad of heading change per step (curved walking)
+    plan_file: str | None = None  # a footstep plan (JSON) instead of the generated one
 
 
 def _rz(yaw: float) -> np.ndarray:
@@ -138,17 +140,32 @@ def build_walk(config: WalkConfig, world_config: WorldConfig | None = None):
         controller.control_dt = 1.0 / config.control_rate
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
-    plan = straight_plan(
-        n_steps=g.n_steps, step_length=g.step_length, step_width=g.step_width,
-        single_support=g.single_support, double_support=g.double_support,
-        initial_double_support=g.initial_double_support,
-        final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
+    if config.plan_file is not None:
+        plan = load_plan(config.plan_file)
+        _check_plan_start(plan, world)
+    else:
+        plan = curved_plan(
+            config.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
+            step_width=g.step_width, single_support=g.single_support,
+            double_support=g.double_support, initial_double_support=g.initial_double_support,
+            final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
     gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
                         early_touchdown=config.early_touchdown)
     reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
                               controller.control_dt)
     return world, controller, plan, lip, gait, reference
+
+
+def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> None:
+    """A loaded plan must start from where the robot's feet are (within ``tol`` [m])."""
+    for side, hold in (("left", plan.initial_left), ("right", plan.initial_right)):
+        actual = world.sole_pose(side)[0]
+        err = float(np.linalg.norm(np.asarray(hold.position)[:2] - actual[:2]))
+        if err > tol:
+            raise ValueError(
+                f"the plan's initial {side} foothold {list(hold.position)} is {err:.3f} m from "
+                f"the robot's {side} sole at {actual.round(4).tolist()}; start the plan there")
 
 
 def run_walk(config: WalkConfig | None = None, media=None) -> WalkRun:
