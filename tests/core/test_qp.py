@@ -38,13 +38,12 @@ def _standing_solution(desc, model, formulation="reduced", solver="daqp", seed=0
 def test_solution_satisfies_constraints(desc, model, solver):
     ctrl, qp, out, x2 = _standing_solution(desc, model, solver=solver)
     p = qp.problem
-    x = np.concatenate([out.qdd, out.tau, out.forces, out.log["u2"]])
     lay = qp.layout
     # (17): M v̇ + h = Sᵀτ + Σ Jcᵀ f
     u1 = np.zeros(model.nv)
     u1[6:] = out.tau
-    for side in lay.stance:
-        u1 += (model.feet[side].jac.T @ _grasp(model, side)) @ x[lay.foot_forces(side)]
+    for k, side in enumerate(lay.stance):
+        u1 += (model.feet[side].jac.T @ _grasp(model, side)) @ out.forces[12 * k:12 * k + 12]
     res17 = model.M @ out.qdd + model.bias + model.damping - u1
     assert np.abs(res17).max() < TOL * 1e3
     # (18): u1 − u_V lies in the range of Nᵀ, i.e. u_V + Nᵀτ0 = u1 with τ0 = u1 − u_V
@@ -67,7 +66,8 @@ def test_solution_satisfies_constraints(desc, model, solver):
     assert f[:, 2].sum() == pytest.approx(model.mass * 9.81, rel=0.5)
     # (21): torque limits
     assert np.all(np.abs(out.tau) <= model.tau_max + TOL)
-    np.testing.assert_array_equal(p.equality.sum(), model.nv + 3 + 12)
+    n_dyn = model.nv if lay.with_tau else 6
+    np.testing.assert_array_equal(p.equality.sum(), n_dyn + 3 + 12)
 
 
 def _grasp(model, side):
@@ -88,9 +88,8 @@ def test_reduced_form_satisfies_full_18_with_some_tau0(desc, model):
     lay = qp.layout
     u1 = np.zeros(model.nv)
     u1[6:] = out.tau
-    for side in lay.stance:
-        u1 += (model.feet[side].jac.T @ _grasp(model, side)) @ out.forces[
-            lay.foot_forces(side).start - lay.f.start:lay.foot_forces(side).stop - lay.f.start]
+    for k, side in enumerate(lay.stance):
+        u1 += (model.feet[side].jac.T @ _grasp(model, side)) @ out.forces[12 * k:12 * k + 12]
     e = model.com - x2
     u_v = ctrl.interface(model.tau_g, model.J, e, model.v, out.log["u2"])
     jbar = np.linalg.solve(model.M, model.J.T) @ np.linalg.inv(

@@ -51,7 +51,8 @@ class StandardController(WholeBodyController):
         super().__init__(model, config or StandardConfig())
 
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
-        return VariableLayout(self.model.nv, self.model.nu, stance, with_u2=False)
+        return VariableLayout(self.model.nv, self.model.nu, stance, with_u2=False,
+                              with_tau=not self.config.eliminate_tau)
 
     def primary_tasks(self) -> list:
         return [ComAccelerationTask(self.config.com_weight)]

@@ -64,6 +64,7 @@ class WbcConfig:
     fz_min: float = 0.0  # N per sole corner
     torque_scale: float = 1.0
     max_failures: int = 20
+    eliminate_tau: bool = True  # τ from the actuated rows of (17) instead of a variable
     weights: TaskWeights = field(default_factory=TaskWeights)
 
     def validate(self) -> None:
@@ -118,11 +119,12 @@ class WholeBodyController:
         """The QP of one contact structure, built on first use and reused after."""
         if stance not in self._qps:
             friction = FrictionConstraint(self.config.mu, self.config.fz_min)
+            limits = TorqueLimits(self.config.torque_scale)
             self._qps[stance] = WholeBodyQP(
                 self.layout(stance),
                 [DynamicsConstraint(), *self.extra_constraints(), ContactConstraint(),
-                 friction],
-                [TorqueLimits(self.config.torque_scale), friction],
+                 friction, limits],
+                [limits, friction],
                 [*self.primary_tasks(), *self.config.weights.tasks()],
             )
         return self._qps[stance]
@@ -148,7 +150,7 @@ class WholeBodyController:
         lay = qp.layout
         if result.ok:
             x = result.x
-            tau = x[lay.tau].copy()
+            tau = ctx.tau_of(x)
             self._last_tau = tau
             self.consecutive_failures = 0
         else:
@@ -171,7 +173,7 @@ class WholeBodyController:
         """u1 = Sᵀτ + Σ J_cjᵀ f_cj of eq. (7) for a solution x."""
         lay = ctx.layout
         u1 = np.zeros(self.model.nv)
-        u1[6:] = x[lay.tau]
+        u1[6:] = ctx.tau_of(x)
         for side in lay.stance:
             u1 += ctx.contact_jacobian_t(side) @ x[lay.foot_forces(side)]
         return u1

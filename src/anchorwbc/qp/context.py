@@ -48,6 +48,8 @@ class QPContext:
     # J̄^T = Λ J M^{-1} (3, nv), the dynamically consistent generalized inverse's transpose
     jbar_t: np.ndarray | None = None
     _grasp: dict[str, np.ndarray] = field(default_factory=dict)
+    _jct: dict[str, np.ndarray] = field(default_factory=dict)
+    _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def grasp(self, side: str) -> np.ndarray:
         """G (6, 12): corner forces of a sole -> wrench (force, moment about the sole point)."""
@@ -63,4 +65,32 @@ class QPContext:
 
     def contact_jacobian_t(self, side: str) -> np.ndarray:
         """Σ_j J_cj^T over the sole's corners, as an (nv, 12) map from its corner forces."""
-        return self.model.feet[side].jac.T @ self.grasp(side)
+        if side not in self._jct:
+            self._jct[side] = self.model.feet[side].jac.T @ self.grasp(side)
+        return self._jct[side]
+
+    def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
+
+        With τ a decision variable T selects it; otherwise τ follows from the actuated rows
+        of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f."""
+        if self._tau_map is None:
+            lay, model = self.layout, self.model
+            t = np.zeros((lay.nu, lay.n))
+            t0 = np.zeros(lay.nu)
+            if lay.with_tau:
+                t[:, lay.tau] = np.eye(lay.nu)
+            else:
+                t[:, lay.qdd] = model.M[6:]
+                for side in lay.stance:
+                    t[:, lay.foot_forces(side)] = -self.contact_jacobian_t(side)[6:]
+                t0[:] = (model.bias + model.damping)[6:]
+            self._tau_map = (t, t0)
+        return self._tau_map
+
+    def tau_of(self, x: np.ndarray) -> np.ndarray:
+        """Joint torques [N m] of a solution x."""
+        if self.layout.with_tau:
+            return x[self.layout.tau].copy()
+        t, t0 = self.tau_affine()
+        return t @ x + t0

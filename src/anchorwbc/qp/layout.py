@@ -2,8 +2,11 @@
 
 x = [ v̇ (nv) | τ (nu) | f (3 per corner, 4 corners per stance foot) | u2 (3) | τ0 (nv) ]
 
-τ0 (the null-space torque of eq. 18) is present only in the paper's *full* formulation;
-the default *reduced* formulation removes it exactly (see
+τ is a decision variable only with ``with_tau``; otherwise it is eliminated through the
+actuated rows of the dynamics (17), τ = M_a v̇ + h_a − (Σ J_cᵀ f)_a (see
+:meth:`anchorwbc.qp.context.QPContext.tau_affine`), which leaves 6 rows of (17).  τ0 (the
+null-space torque of eq. 18) is present only in the paper's *full* formulation; the
+default *reduced* formulation removes it exactly (see
 :mod:`anchorwbc.qp.constraints.interface`).  Contact forces f_cj are world-frame forces at
 the corners of each stance sole, foot by foot in the order of ``stance``.
 """
@@ -22,6 +25,7 @@ class VariableLayout:
     stance: tuple[str, ...]
     with_u2: bool = True
     with_tau0: bool = False
+    with_tau: bool = True
     qdd: slice = field(init=False)
     tau: slice = field(init=False)
     f: slice = field(init=False)
@@ -39,7 +43,7 @@ class VariableLayout:
             return s
 
         object.__setattr__(self, "qdd", take(self.nv))
-        object.__setattr__(self, "tau", take(self.nu))
+        object.__setattr__(self, "tau", take(self.nu if self.with_tau else 0))
         object.__setattr__(self, "f", take(3 * CORNERS_PER_FOOT * len(self.stance)))
         object.__setattr__(self, "u2", take(3 if self.with_u2 else 0))
         object.__setattr__(self, "tau0", take(self.nv if self.with_tau0 else 0))

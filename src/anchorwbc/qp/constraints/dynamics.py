@@ -1,6 +1,9 @@
 """Eq. (17): the rigid-body dynamics  M v̇ + C v + τ_g + D v = S^T τ + Σ J_cj^T f_cj.
 
 The joints' known viscous friction D v of the nominal model is kept on the left-hand side.
+When τ is not a decision variable (it is eliminated through the actuated rows, see
+:meth:`~anchorwbc.qp.context.QPContext.tau_affine`) only the 6 unactuated (floating-base)
+rows remain: the Newton-Euler equations of the whole robot.
 """
 
 from __future__ import annotations
@@ -19,13 +22,15 @@ class DynamicsConstraint:
     equality: bool = True
 
     def num_rows(self, layout: VariableLayout) -> int:
-        return layout.nv
+        return layout.nv if layout.with_tau else layout.nv - layout.nu
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         lay, model = ctx.layout, ctx.model
-        rows[:, lay.qdd] = model.M
-        rows[6:, lay.tau] = -np.eye(lay.nu)
+        k = rows.shape[0]
+        rows[:, lay.qdd] = model.M[:k]
+        if lay.with_tau:
+            rows[6:, lay.tau] = -np.eye(lay.nu)
         for side in lay.stance:
-            rows[:, lay.foot_forces(side)] = -ctx.contact_jacobian_t(side)
-        lo[:] = -(model.bias + model.damping)
+            rows[:, lay.foot_forces(side)] = -ctx.contact_jacobian_t(side)[:k]
+        lo[:] = -(model.bias[:k] + model.damping[:k])
         hi[:] = lo

@@ -10,7 +10,12 @@ for some free τ0 if and only if
 
     J̄^T (S^T τ + Σ J_cj^T f_cj − u_V(u2)) = 0                                (3 rows),
 
-and then τ0 = S^T τ + Σ J_cj^T f_cj − u_V is one valid null-space torque.  *Full* form: the
+and then τ0 = S^T τ + Σ J_cj^T f_cj − u_V is one valid null-space torque.  With the dynamics
+(17), S^T τ + Σ J_cj^T f_cj = M v̇ + h + D v and J̄^T M = Λ J, so the rows are written in v̇:
+
+    Λ J v̇ − J̄^T K_D J^T u2 = J̄^T (a − h − D v),   u_V = a + K_D J^T u2,
+
+which holds whether τ is a decision variable or eliminated.  *Full* form: the
 36 rows of (18) with τ0 as decision variables (the paper's statement; kept as a reference).
 """
 
@@ -49,9 +54,9 @@ class InterfaceConstraint:
             rows[:, lay.tau0] = -nullspace_projector_t(ctx.model.J, jbar_t)
             lo[:] = a
         else:
-            rows[:, lay.tau] = jbar_t[:, 6:]
-            for side in lay.stance:
-                rows[:, lay.foot_forces(side)] = jbar_t @ ctx.contact_jacobian_t(side)
+            model = ctx.model
+            lam_j = jbar_t @ model.M  # = Λ J
+            rows[:, lay.qdd] = lam_j
             rows[:, lay.u2] = -jbar_t @ b
-            lo[:] = jbar_t @ a
+            lo[:] = jbar_t @ (a - model.bias - model.damping)
         hi[:] = lo

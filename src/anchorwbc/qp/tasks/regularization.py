@@ -18,6 +18,9 @@ class Regularization:
     name: str = "regularization"
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
+        if self.block == "tau" and not ctx.layout.with_tau:
+            t, t0 = ctx.tau_affine()  # ε‖T x + t0‖²
+            return slice(0, ctx.layout.n), t, -t0
         cols = getattr(ctx.layout, self.block)
         k = cols.stop - cols.start
         if k == 0:
