@@ -42,15 +42,30 @@ def skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
+def skew_row(points: np.ndarray) -> np.ndarray:
+    """[skew(p_1) … skew(p_k)] as one (3, 3k) matrix for points (k, 3), vectorised."""
+    k = points.shape[0]
+    out = np.zeros((3, k, 3))
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    out[0, :, 1], out[0, :, 2] = -z, y
+    out[1, :, 0], out[1, :, 2] = z, -x
+    out[2, :, 0], out[2, :, 1] = -y, x
+    return out.reshape(3, 3 * k)
+
+
 @dataclass
 class FrameTerms:
-    """Kinematic terms of one frame, all in world coordinates."""
+    """Kinematic terms of one frame, all in world coordinates (arrays updated in place)."""
 
     pos: np.ndarray  # (3,) m
     rot: np.ndarray  # (3, 3)
     jac: np.ndarray  # (6, nv): linear rows (at pos) then angular rows
     jdot_v: np.ndarray  # (6,) J̇ v
     vel: np.ndarray  # (6,) J v (linear, angular)
+
+    @classmethod
+    def empty(cls, nv: int) -> FrameTerms:
+        return cls(np.zeros(3), np.eye(3), np.zeros((6, nv)), np.zeros(6), np.zeros(6))
 
 
 class NominalModel:
@@ -79,12 +94,11 @@ class NominalModel:
         self.M = np.zeros((nv, nv))
         self.J = np.zeros((3, nv))
         self.A_ang = np.zeros((3, nv))
-        self._jr = np.zeros((3, nv))
-        self._jp = np.zeros((3, nv))
-        self._jpd = np.zeros((3, nv))
-        self._jrd = np.zeros((3, nv))
-        self.feet: dict[str, FrameTerms] = {}
-        self.torso: FrameTerms | None = None
+        self._jdot = np.zeros((6, nv))
+        self.feet: dict[str, FrameTerms] = {s: FrameTerms.empty(nv) for s in SIDES}
+        self.torso: FrameTerms = FrameTerms.empty(nv)
+        self._frames = [(self.feet[s], self.sole_bodies[s], "site", self.sole_sites[s])
+                        for s in SIDES] + [(self.torso, self.torso_body, "body", self.torso_body)]
         self.q = np.zeros(self.nq)
         self.v = np.zeros(nv)
 
@@ -100,21 +114,24 @@ class NominalModel:
         mujoco.mj_fwdVelocity(m, d)
         mujoco.mj_fullM(m, d, self.M)
         mujoco.mj_jacSubtreeCom(m, d, self.J, self.root)
-        self.feet = {s: self._frame_terms(self.sole_bodies[s], d.site_xpos[self.sole_sites[s]],
-                                          d.site_xmat[self.sole_sites[s]]) for s in SIDES}
-        self.torso = self._frame_terms(self.torso_body, d.xpos[self.torso_body],
-                                       d.xmat[self.torso_body])
+        for frame, body, kind, idx in self._frames:
+            if kind == "site":
+                self._frame_terms(frame, body, d.site_xpos[idx], d.site_xmat[idx])
+            else:
+                self._frame_terms(frame, body, d.xpos[idx], d.xmat[idx])
         rot = d.xmat[self.root].reshape(3, 3)
         r = self.com - d.xpos[self.root]
         self.A_ang[:] = rot @ self.M[3:6] - skew(r) @ self.M[0:3]
 
-    def _frame_terms(self, body: int, pos: np.ndarray, xmat: np.ndarray) -> FrameTerms:
+    def _frame_terms(self, frame: FrameTerms, body: int, pos: np.ndarray,
+                     xmat: np.ndarray) -> None:
         m, d = self.model, self.data
-        mujoco.mj_jac(m, d, self._jp, self._jr, pos, body)
-        mujoco.mj_jacDot(m, d, self._jpd, self._jrd, pos, body)
-        jac = np.vstack([self._jp, self._jr])
-        jdot = np.vstack([self._jpd, self._jrd])
-        return FrameTerms(pos.copy(), xmat.reshape(3, 3).copy(), jac, jdot @ self.v, jac @ self.v)
+        frame.pos[:] = pos
+        frame.rot[:] = xmat.reshape(3, 3)
+        mujoco.mj_jac(m, d, frame.jac[0:3], frame.jac[3:6], frame.pos, body)
+        mujoco.mj_jacDot(m, d, self._jdot[0:3], self._jdot[3:6], frame.pos, body)
+        np.dot(self._jdot, self.v, out=frame.jdot_v)
+        np.dot(frame.jac, self.v, out=frame.vel)
 
     # -- derived quantities -----------------------------------------------------------
     @property

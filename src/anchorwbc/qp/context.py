@@ -6,8 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from anchorwbc.model import NominalModel, skew
+from anchorwbc.model import NominalModel, skew_row
 from anchorwbc.qp.layout import VariableLayout
+
+_FORCE_SUM = np.tile(np.eye(3), (1, 4))  # (3, 12): sum of four corner forces
 
 
 @dataclass
@@ -56,10 +58,9 @@ class QPContext:
         if side not in self._grasp:
             foot = self.model.feet[side]
             corners = self.model.desc.feet[side].corners @ foot.rot.T  # world offsets
-            g = np.zeros((6, 12))
-            for i, r in enumerate(corners):
-                g[0:3, 3 * i:3 * i + 3] = np.eye(3)
-                g[3:6, 3 * i:3 * i + 3] = skew(r)
+            g = np.empty((6, 12))
+            g[0:3] = _FORCE_SUM
+            g[3:6] = skew_row(corners)
             self._grasp[side] = g
         return self._grasp[side]
 

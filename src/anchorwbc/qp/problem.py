@@ -44,10 +44,16 @@ class WholeBodyQP:
         equality = np.zeros(m, dtype=bool)
         for con, rows in self._blocks:
             equality[rows] = con.equality
+        self._first = True
         self.problem = QPProblem(
             H=np.zeros((n, n)), g=np.zeros(n), lb=np.full(n, -np.inf), ub=np.full(n, np.inf),
             C=np.zeros((m, n)), cl=np.zeros(m), cu=np.zeros(m), equality=equality,
         )
+
+    def _diag_view(self, cols: slice) -> np.ndarray:
+        """Writable view of the diagonal entries H[i, i] for i in ``cols``."""
+        n = self.problem.H.shape[0]
+        return self.problem.H.reshape(-1)[cols.start * (n + 1):cols.stop * (n + 1):n + 1]
 
     def block(self, name: str) -> slice:
         """Rows of the constraint block called ``name``."""
@@ -66,11 +72,19 @@ class WholeBodyQP:
                 continue
             cols, a, b = term
             w2 = 2.0 * task.weight
-            p.H[cols, cols] += w2 * (a.T @ a)
-            p.g[cols] -= w2 * (a.T @ b)
-        p.C.fill(0.0)
+            if a is None:  # identity: the term is w ‖x[cols] − b‖²
+                self._diag_view(cols)[:] += w2
+                p.g[cols] -= w2 * b
+            else:
+                p.H[cols, cols] += w2 * (a.T @ a)
+                p.g[cols] -= w2 * (a.T @ b)
         for con, rows in self._blocks:
-            con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows])
+            if getattr(con, "static_matrix", False):
+                con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], first=self._first)
+            else:
+                p.C[rows].fill(0.0)
+                con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows])
+        self._first = False
         p.lb.fill(-np.inf)
         p.ub.fill(np.inf)
         for bound in self.bounds:

@@ -11,7 +11,11 @@ from anchorwbc.qp.layout import VariableLayout
 
 
 class Constraint(Protocol):
-    """A block of linear rows of the QP.  ``equality`` blocks have lo = hi."""
+    """A block of linear rows of the QP.  ``equality`` blocks have lo = hi.
+
+    A constraint whose matrix never changes for a layout may set ``static_matrix = True``;
+    its ``fill`` then takes a ``first`` flag and need only write the rows when it is set
+    (the bounds ``lo``/``hi`` are still refreshed every step)."""
 
     name: str
     equality: bool

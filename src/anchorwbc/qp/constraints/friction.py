@@ -33,13 +33,26 @@ class FrictionConstraint:
     inscribed: bool = True
     name: str = "friction pyramids (20)"
     equality: bool = False
+    static_matrix: bool = True  # the rows never change for a layout: written once
 
     def num_rows(self, layout: VariableLayout) -> int:
         return 4 * layout.num_corners + len(layout.stance)
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        mu = self.mu / np.sqrt(2.0) if self.inscribed else self.mu
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool = True) -> None:
         lay = ctx.layout
+        n_pyr = 4 * lay.num_corners
+        if first:
+            self._write_rows(lay, rows)
+            lo[:] = -np.inf
+            hi[:n_pyr] = 0.0
+        f_foot = self.foot_force_factor * ctx.model.mass * GRAVITY
+        for k, side in enumerate(lay.stance):
+            load = _load(ctx, side)
+            hi[n_pyr + k] = f_foot * load / (1.0 - load) if load < 1.0 else np.inf
+
+    def _write_rows(self, lay: VariableLayout, rows: np.ndarray) -> None:
+        mu = self.mu / np.sqrt(2.0) if self.inscribed else self.mu
         f0 = lay.f.start
         for c in range(lay.num_corners):
             ix, iy, iz = f0 + 3 * c, f0 + 3 * c + 1, f0 + 3 * c + 2
@@ -49,15 +62,9 @@ class FrictionConstraint:
             rows[r + 2, iy], rows[r + 2, iz] = 1.0, -mu
             rows[r + 3, iy], rows[r + 3, iz] = -1.0, -mu
         n_pyr = 4 * lay.num_corners
-        lo[:n_pyr] = -np.inf
-        hi[:n_pyr] = 0.0
-        f_foot = self.foot_force_factor * ctx.model.mass * GRAVITY
         for k, side in enumerate(lay.stance):
             fs = lay.foot_forces(side)
             rows[n_pyr + k, np.arange(fs.start + 2, fs.stop, 3)] = 1.0
-            lo[n_pyr + k] = -np.inf
-            load = _load(ctx, side)
-            hi[n_pyr + k] = f_foot * load / (1.0 - load) if load < 1.0 else np.inf
 
     def fill_bounds(self, ctx: QPContext, lb: np.ndarray, ub: np.ndarray) -> None:
         for side in ctx.layout.stance:

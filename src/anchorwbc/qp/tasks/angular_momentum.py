@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from anchorwbc.model import skew
+from anchorwbc.model import skew_row
 from anchorwbc.qp.context import QPContext
 
 
@@ -25,9 +25,7 @@ class AngularMomentumTask:
         lay, model = ctx.layout, ctx.model
         if not lay.stance:
             return None
-        blocks = []
-        for side in lay.stance:
-            foot = model.feet[side]
-            corners = foot.pos + model.desc.feet[side].corners @ foot.rot.T
-            blocks.extend(skew(c - model.com) for c in corners)
-        return lay.f, np.hstack(blocks), -self.gain * model.angular_momentum
+        corners = np.concatenate([
+            model.feet[side].pos + model.desc.feet[side].corners @ model.feet[side].rot.T
+            for side in lay.stance])
+        return lay.f, skew_row(corners - model.com), -self.gain * model.angular_momentum

@@ -14,4 +14,6 @@ class Task(Protocol):
     weight: float
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
-        """(cols, A, b) of the term, or ``None`` when the task is inactive this step."""
+        """(cols, A, b) of the term, or ``None`` when the task is inactive this step.
+
+        ``A`` may be ``None`` for the identity (the term is then w ‖x[cols] − b‖²)."""

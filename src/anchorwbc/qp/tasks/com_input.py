@@ -17,4 +17,4 @@ class ComInputTask:
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         if ctx.refs.u2_des is None or ctx.layout.u2.stop == ctx.layout.u2.start:
             return None
-        return ctx.layout.u2, np.eye(3), np.asarray(ctx.refs.u2_des, dtype=float)
+        return ctx.layout.u2, None, np.asarray(ctx.refs.u2_des, dtype=float)

@@ -21,4 +21,4 @@ class PostureTask:
         q_err = model.q_nominal[7:] - model.q[7:]
         acc = self.kp * q_err - self.kd * model.v[6:]
         cols = slice(lay.qdd.start + 6, lay.qdd.stop)
-        return cols, np.eye(lay.nu), acc
+        return cols, None, acc

@@ -25,4 +25,4 @@ class Regularization:
         k = cols.stop - cols.start
         if k == 0:
             return None
-        return cols, np.eye(k), np.zeros(k)
+        return cols, None, np.zeros(k)
