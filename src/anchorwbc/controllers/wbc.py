@@ -27,6 +27,7 @@ from anchorwbc.qp.context import QPContext, StepReferences
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.problem import WholeBodyQP
 from anchorwbc.qp.solver import QPResult, make_solver
+from anchorwbc.qp.warm_start import ScreenedSolver
 from anchorwbc.qp.tasks import (
     AngularMomentumTask,
     PostureTask,
@@ -65,6 +66,7 @@ class WbcConfig:
     torque_scale: float = 1.0
     max_failures: int = 20
     eliminate_tau: bool = True  # τ from the actuated rows of (17) instead of a variable
+    warm_start: bool = True  # exact constraint screening (anchorwbc.qp.warm_start)
     weights: TaskWeights = field(default_factory=TaskWeights)
 
     def validate(self) -> None:
@@ -86,7 +88,7 @@ class WholeBodyController:
         self.config = config
         self.model = model
         self.control_dt = 1.0 / config.control_rate
-        self.solver = make_solver(config.solver)
+        self.solver = ScreenedSolver(make_solver(config.solver), enabled=config.warm_start)
         self._qps: dict[tuple[str, ...], WholeBodyQP] = {}
         self._last_tau = np.zeros(model.nu)
         self.failures = 0

@@ -1,0 +1,83 @@
+"""The optimised QP (τ eliminated, 3-row (18), screening warm start) against the
+straightforward one (the paper's full (18) with τ and τ0, cold solves), on recorded states
+of a walking run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from anchorwbc.controllers import ProposedConfig, StandardConfig, make_controller
+from anchorwbc.model import NominalModel
+from anchorwbc.scenarios.walk import WalkConfig, build_walk
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    """(q, v, t, reference, x2) every 4th control step of 2.6 s of walking (double support,
+    a lift-off at 1.0 s and single support)."""
+    world, ctrl, _, _, _, reference = build_walk(WalkConfig(controller="proposed"))
+    state = world.state()
+    ctrl.reset(state.q, state.v)
+    states = []
+    k = 0
+    while world.time < 2.6:
+        state = world.state()
+        ref = reference(state.t, state)
+        if k % 4 == 0:
+            states.append((state.q, state.v, state.t, ref, ctrl.com_model.x2.copy()))
+        out = ctrl.step(state.q, state.v, state.t, ref)
+        world.step(out.tau, 5)
+        k += 1
+    return states
+
+
+def _torques(controller, states, x2_fixed=True):
+    taus = []
+    for q, v, t, ref, x2 in states:
+        if x2_fixed and hasattr(controller, "com_model"):
+            controller.com_model.x2 = x2.copy()
+        out = controller.step(q, v, t, ref)
+        assert out.ok and not out.fallback, out.status
+        taus.append(out.tau)
+    return np.array(taus)
+
+
+def _fresh(desc, name, config):
+    return make_controller(name, NominalModel(desc), config=config)
+
+
+def _relative(a, b):
+    return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
+
+
+def test_optimised_equals_paper_formulation(desc, recorded):
+    fast = _fresh(desc, "proposed", ProposedConfig())
+    paper = _fresh(desc, "proposed", ProposedConfig(formulation="full", warm_start=False,
+                                                      reg_tau0=0.0))
+    for c in (fast, paper):
+        c.reset(recorded[0][0], recorded[0][1])
+    a, b = _torques(fast, recorded), _torques(paper, recorded)
+    assert np.max(_relative(a, b)) < 1e-6
+    assert any(len(ref.stance) == 1 for _, _, _, ref, _ in recorded)
+
+
+@pytest.mark.parametrize("name, config", [
+    ("proposed", ProposedConfig), ("standard", StandardConfig)])
+def test_warm_and_cold_solves_agree(desc, recorded, name, config):
+    warm = _fresh(desc, name, config())
+    cold = _fresh(desc, name, config(warm_start=False))
+    for c in (warm, cold):
+        c.reset(recorded[0][0], recorded[0][1])
+    a, b = _torques(warm, recorded), _torques(cold, recorded)
+    assert np.max(_relative(a, b)) < 1e-6
+    assert warm.solver.rounds >= len(recorded)
+
+
+def test_eliminated_tau_equals_explicit_tau(desc, recorded):
+    for name, config in (("proposed", ProposedConfig), ("standard", StandardConfig)):
+        a = _fresh(desc, name, config(eliminate_tau=True, warm_start=False))
+        b = _fresh(desc, name, config(eliminate_tau=False, warm_start=False))
+        for c in (a, b):
+            c.reset(recorded[0][0], recorded[0][1])
+        assert np.max(_relative(_torques(a, recorded), _torques(b, recorded))) < 1e-6
