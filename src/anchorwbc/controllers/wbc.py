@@ -27,7 +27,6 @@ from anchorwbc.qp.context import QPContext, StepReferences
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.problem import WholeBodyQP
 from anchorwbc.qp.solver import QPResult, make_solver
-from anchorwbc.qp.warm_start import ScreenedSolver
 from anchorwbc.qp.tasks import (
     AngularMomentumTask,
     PostureTask,
@@ -35,6 +34,7 @@ from anchorwbc.qp.tasks import (
     SwingFootTask,
     TorsoOrientationTask,
 )
+from anchorwbc.qp.warm_start import ScreenedSolver
 
 
 @dataclass
