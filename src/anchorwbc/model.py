@@ -14,7 +14,9 @@ rates [rad/s]):
 * ``com`` (= y1, eq. 6) [m] and ``J`` (3, nv) with d(com)/dt = J v,
 * ``mass`` — the total mass m [kg],
 * per foot: the sole frame's position [m], rotation, 6-D Jacobian (linear rows at the sole
-  point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2],
+  point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2]; the four
+  contact corners' point Jacobians J_c and J̇_c v (:meth:`NominalModel.corner_jacobians`,
+  :meth:`NominalModel.corner_jdot_v`),
 * the torso body's rotation, angular-velocity Jacobian and J̇ v,
 * ``A_ang`` (3, nv) — the angular rows of the centroidal momentum matrix: the angular
   momentum about the CoM in world coordinates is ``A_ang @ v`` [kg m^2/s].
@@ -40,6 +42,11 @@ GRAVITY = 9.81
 def skew(p: np.ndarray) -> np.ndarray:
     """Cross-product matrix: ``skew(a) @ b == np.cross(a, b)``."""
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def _skews(points: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) cross-product matrices of points (k, 3)."""
+    return skew_row(points).reshape(3, -1, 3).transpose(1, 0, 2)
 
 
 def skew_row(points: np.ndarray) -> np.ndarray:
@@ -132,6 +139,26 @@ class NominalModel:
         mujoco.mj_jacDot(m, d, self._jdot[0:3], self._jdot[3:6], frame.pos, body)
         np.dot(self._jdot, self.v, out=frame.jdot_v)
         np.dot(frame.jac, self.v, out=frame.vel)
+
+    # -- contact points -----------------------------------------------------------------
+    def corner_positions(self, side: str) -> np.ndarray:
+        """(4, 3) world positions [m] of the sole's contact corners."""
+        foot = self.feet[side]
+        return foot.pos + self.desc.feet[side].corners @ foot.rot.T
+
+    def corner_jacobians(self, side: str) -> np.ndarray:
+        """(4, 3, nv) point Jacobians J_cj of the sole's corners: ṗ_cj = J_cj v."""
+        foot = self.feet[side]
+        offsets = self.corner_positions(side) - foot.pos
+        jp, jr = foot.jac[0:3], foot.jac[3:6]
+        return jp[None] - np.einsum("kij,jn->kin", _skews(offsets), jr)
+
+    def corner_jdot_v(self, side: str) -> np.ndarray:
+        """(4, 3) J̇_cj v [m/s²] of the corners: J̇_p v + α_v × r + ω × (ω × r)."""
+        foot = self.feet[side]
+        r = self.corner_positions(side) - foot.pos
+        omega, alpha = foot.vel[3:6], foot.jdot_v[3:6]
+        return foot.jdot_v[0:3] + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
 
     # -- derived quantities -----------------------------------------------------------
     @property

@@ -92,3 +92,22 @@ def test_nominal_model_is_independent_of_world(desc, model):
     model.update(state.q, state.v)
     assert model.mass == np.sum(model.model.body_mass)
     assert abs(model.mass - desc.total_mass) < 1e-9
+
+
+def test_corner_jacobians_and_jdot_by_finite_differences(model):
+    """J_c v is the corners' velocity and J̇_c v their acceleration at v̇ = 0."""
+    rng = np.random.default_rng(8)
+    q, v = random_state(model, rng)
+    h = 1e-6
+    model.update(q, v)
+    p0 = model.corner_positions("left").copy()
+    jc = model.corner_jacobians("left").copy()
+    acc = model.corner_jdot_v("left").copy()
+    q1 = q.copy()
+    mujoco.mj_integratePos(model.model, q1, v, h)
+    model.update(q1, v)
+    vel_fd = (model.corner_positions("left") - p0) / h
+    np.testing.assert_allclose(jc @ v, vel_fd, atol=1e-4 * max(1.0, np.abs(vel_fd).max()))
+    jc1 = model.corner_jacobians("left")
+    acc_fd = (jc1 - jc) @ v / h
+    np.testing.assert_allclose(acc, acc_fd, atol=1e-3 * max(1.0, np.abs(acc_fd).max()))
