@@ -126,16 +126,17 @@ class World:
 
     def foot_contacts(self) -> dict[str, FootContact]:
         """Number of contact points and summed normal force [N] of each sole on the ground."""
-        counts = {s: 0 for s in SIDES}
-        forces = {s: 0.0 for s in SIDES}
-        for i in range(self.data.ncon):
-            con = self.data.contact[i]
-            for side, gid in self._sole_geom.items():
-                if gid in (con.geom1, con.geom2):
-                    mujoco.mj_contactForce(self.model, self.data, i, self._force6)
-                    counts[side] += 1
-                    forces[side] += float(self._force6[0])
-        return {s: FootContact(counts[s] > 0, counts[s], forces[s]) for s in SIDES}
+        ncon = self.data.ncon
+        geoms = self.data.contact.geom[:ncon] if ncon else np.zeros((0, 2), dtype=int)
+        out = {}
+        for side, gid in self._sole_geom.items():
+            idx = np.flatnonzero((geoms[:, 0] == gid) | (geoms[:, 1] == gid))
+            force = 0.0
+            for i in idx:
+                mujoco.mj_contactForce(self.model, self.data, int(i), self._force6)
+                force += float(self._force6[0])
+            out[side] = FootContact(idx.size > 0, int(idx.size), force)
+        return out
 
     def non_foot_ground_contacts(self) -> list[str]:
         """Names of robot bodies other than the feet that touch the ground or terrain."""

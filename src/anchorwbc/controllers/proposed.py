@@ -68,7 +68,9 @@ class ProposedController(WholeBodyController):
     def __init__(self, model: NominalModel, config: ProposedConfig | None = None) -> None:
         super().__init__(model, config or ProposedConfig())
         self.interface = EnergyShapingInterface(self.config.kappa, self.config.kd)
-        self.kd = self.interface.kd_diag(model.nv)
+        self.kd = self.interface.kd_diag(model.nv).copy()
+        self._kd_col = self.kd[:, None]
+        self._eye3 = np.eye(3)
         self.gain = self.config.lip_gain * np.eye(3)
         self.com_model = ComIntegrator()
         self.alpha = 0.0
@@ -104,10 +106,14 @@ class ProposedController(WholeBodyController):
         self._x2 = x2.copy()
         self._e = model.com - x2
         self._u2_des = lip_interface(x2, ref.p_lip, ref.v_lip, self.gain)
-        uv_a, uv_b = self.interface.affine(model.tau_g, model.J, self._e, model.v)
-        minv_jt = model.solve_M(model.J.T)  # M^-1 J^T (nv, 3)
-        self._lam = np.linalg.inv(model.J @ minv_jt)
-        self._jbar = minv_jt @ self._lam  # J̄ = M^-1 J^T Λ
+        jt = model.J.T
+        uv_a = model.tau_g - (2.0 * self.config.kappa) * (jt @ self._e) - self.kd * model.v
+        uv_b = self._kd_col * jt  # u_V = a + B u2, eq. (8)
+        minv_jt = model.solve_M(jt)  # M^-1 J^T (nv, 3)
+        # Λ = (J M^-1 J^T)^-1 = m I for the CoM Jacobian (tested to 1e-8); its deviation
+        # at this state is logged as lambda_err
+        self._lam_err = float(np.abs(model.mass * (model.J @ minv_jt) - self._eye3).max())
+        self._jbar = model.mass * minv_jt  # J̄ = M^-1 J^T Λ
         refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
                               swing=ref.swing, load=ref.load)
         return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": self._jbar.T}
@@ -118,28 +124,33 @@ class ProposedController(WholeBodyController):
         return self._certificates(ctx, u2, x)
 
     def _certificates(self, ctx: QPContext, u2: np.ndarray, x: np.ndarray) -> dict:
+        """The certificates of this step, from quantities already computed (see
+        :mod:`anchorwbc.certificates` for the definitions)."""
         model, lay, kc, e = self.model, ctx.layout, self.config.kappa, self._e
-        v, M, J = model.v, model.M, model.J
-        u1 = self.applied_input(ctx, x)
-        u_v = ctx.uv_a + ctx.uv_B @ u2
-        p_null = float(v @ (u1 - u_v))
-        p_damp = float(v @ (self.kd * v))
-        coriolis = model.bias - model.tau_g
+        v, mass, alpha = model.v, model.mass, self.alpha
+        mv = model.M @ v
+        jv = model.com_vel
+        ee = float(e @ e)
+        # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution
+        u1 = model.M @ x[lay.qdd] + model.bias + model.damping
+        du = u1 - (ctx.uv_a + ctx.uv_B @ u2)  # = Nᵀτ0
+        p_null = float(v @ du)
+        kdv = self.kd * v
         if self._full:
-            residual = u1 - u_v - nullspace_projector_t(J, self._jbar.T) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(model.J, self._jbar.T) @ x[lay.tau0]
         else:
-            residual = self._jbar.T @ (u1 - u_v)
+            residual = self._jbar.T @ du
         return {
             "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
-            "alpha": self.alpha,
-            "V": cert.storage(v, M, J, e, kc, self.alpha, model.mass),
-            "H": cert.hamiltonian(v, M, e, kc),
-            "output_error": float(np.linalg.norm(e)),
+            "alpha": alpha,
+            "V": float(v @ mv) / (2.0 * kc) + ee + alpha * mass * float(jv @ e),  # (9)
+            "H": 0.5 * float(v @ mv) + kc * ee,  # (10)
+            "output_error": float(np.sqrt(ee)),
             "p_null": p_null,
-            "p_int": p_null - p_damp,
-            "supply": cert.supply_rate(v, e, u2, J, self.kd, kc),
-            "ot": cert.other_terms(v, e, u2, J, self._jbar, coriolis, self.kd, kc, self.alpha,
-                                   model.mass),
-            "lambda_err": float(np.abs(self._lam - model.mass * np.eye(3)).max() / model.mass),
+            "p_int": p_null - float(v @ kdv),
+            "supply": float((model.J @ kdv - 2.0 * kc * e) @ u2),
+            "ot": cert.other_terms(v, e, u2, model.J, self._jbar, model.bias - model.tau_g,
+                                   self.kd, kc, alpha, mass),
+            "lambda_err": self._lam_err,
             "interface_residual": float(np.abs(residual).max()),
         }

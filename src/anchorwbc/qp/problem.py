@@ -67,8 +67,10 @@ class WholeBodyQP:
         p.H.fill(0.0)
         p.g.fill(0.0)
         for task in self.tasks:
+            if task.weight == 0.0:
+                continue
             term = task.residual(ctx)
-            if term is None or task.weight == 0.0:
+            if term is None:
                 continue
             cols, a, b = term
             w2 = 2.0 * task.weight

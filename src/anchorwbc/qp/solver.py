@@ -61,8 +61,8 @@ class DaqpSolver:
         n = problem.H.shape[0]
         bu = np.concatenate([problem.ub, problem.cu])
         bl = np.concatenate([problem.lb, problem.cl])
-        np.clip(bu, -DAQP_INF, DAQP_INF, out=bu)
-        np.clip(bl, -DAQP_INF, DAQP_INF, out=bl)
+        np.minimum(bu, DAQP_INF, out=bu)
+        np.maximum(bl, -DAQP_INF, out=bl)
         sense = np.zeros(bu.shape[0], dtype=np.int32)
         sense[n:][problem.equality] = 5
         t0 = time.perf_counter()

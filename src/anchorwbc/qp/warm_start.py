@@ -69,18 +69,17 @@ class ScreenedSolver:
     def reset(self) -> None:
         self._keep.clear()
 
-    def _slack(self, bound: np.ndarray) -> np.ndarray:
-        with np.errstate(invalid="ignore"):
-            return self.tol + self.rtol * np.where(np.isfinite(bound), np.abs(bound), 0.0)
-
     def _violated(self, p: QPProblem, cx: np.ndarray) -> np.ndarray:
-        return (cx - p.cu > self._slack(p.cu)) | (p.cl - cx > self._slack(p.cl))
+        """Rows outside their bounds by more than tol + rtol·|bound| (infinite bounds never
+        bind: inf − x = inf is not below a finite slack... and x − inf = −inf is)."""
+        up = cx - p.cu > self.tol + self.rtol * np.abs(p.cu)
+        lo = p.cl - cx > self.tol + self.rtol * np.abs(p.cl)
+        return up | lo
 
     def _near(self, p: QPProblem, cx: np.ndarray) -> np.ndarray:
-        """Rows within ``margin`` × (1 + |bound|) of a bound: kept for the next step."""
-        with np.errstate(invalid="ignore"):
-            up = p.cu - cx <= self.margin * (1.0 + np.abs(p.cu))
-            lo = cx - p.cl <= self.margin * (1.0 + np.abs(p.cl))
+        """Rows within ``margin`` × (1 + |bound|) of a finite bound: kept for the next step."""
+        up = (p.cu - cx <= self.margin * (1.0 + np.abs(p.cu))) & np.isfinite(p.cu)
+        lo = (cx - p.cl <= self.margin * (1.0 + np.abs(p.cl))) & np.isfinite(p.cl)
         return up | lo
 
 

@@ -107,7 +107,8 @@ class WalkReference:
         yaws = [phase.footholds[s_].yaw for s_ in stance] or [0.0]
         # contact blending looks one control period ahead: the torques are held for that
         # period, so a foot about to lift off is already unloaded when it is released
-        ahead = self.gait.phase(t + self.control_dt).contact_weight if self.control_dt else {}
+        ahead = (self.gait.phase(t + self.control_dt).contact_weight
+                 if self.control_dt and phase.mode == "double" else {})
         load = {s_: float(min(phase.contact_weight[s_], ahead.get(s_, 1.0))) for s_ in stance}
         return ControlReference(p_lip=p, v_lip=v, a_lip=a, stance=stance, swing=swing,
                                 load=load, torso_rot=_rz(float(np.mean(yaws))))
