@@ -20,7 +20,6 @@ rows.  ``ScreenedSolver(inner, enabled=False)`` always solves the full problem (
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -55,16 +54,17 @@ class ScreenedSolver:
             if not result.ok:
                 break
             cx = problem.C @ result.x
-            violated = ineq & ~rows & self._violated(problem, cx)
+            violated = self._violated(problem, cx)
+            violated &= ineq & ~rows
             if not violated.any():
-                self._keep[id(problem)] = ineq & self._near(problem, cx)
-                return replace(result, solve_time_us=_us(t0))
+                self._keep[id(problem)] = self._near(problem, cx) & ineq
+                return QPResult(result.x, True, result.status, _us(t0), result.iterations)
             keep = keep | violated
         self.full_solves += 1
         result = self.inner.solve(problem)
         if result.ok:
-            self._keep[id(problem)] = ineq & self._near(problem, problem.C @ result.x)
-        return replace(result, solve_time_us=_us(t0))
+            self._keep[id(problem)] = self._near(problem, problem.C @ result.x) & ineq
+        return QPResult(result.x, result.ok, result.status, _us(t0), result.iterations)
 
     def reset(self) -> None:
         self._keep.clear()
