@@ -53,8 +53,7 @@ def _relative(a, b):
 
 def test_optimised_equals_paper_formulation(desc, recorded):
     fast = _fresh(desc, "proposed", ProposedConfig())
-    paper = _fresh(desc, "proposed", ProposedConfig(formulation="full", warm_start=False,
-                                                      reg_tau0=0.0))
+    paper = _fresh(desc, "proposed", ProposedConfig(formulation="full", warm_start=False))
     for c in (fast, paper):
         c.reset(recorded[0][0], recorded[0][1])
     a, b = _torques(fast, recorded), _torques(paper, recorded)

@@ -44,7 +44,7 @@ class ProposedConfig(WbcConfig):
     lip_gain: float = -15.0  # K = lip_gain I of (4), must be negative (Hurwitz)
     com_input_weight: float = 1e6  # w1 of (15) [(m/s)^-2]
     formulation: str = "reduced"  # "reduced" (3 rows of 18) or "full" (36 rows with τ0)
-    reg_tau0: float = 1e-8  # full formulation only: makes τ0 unique
+    reg_tau0: float = 1e-12  # full formulation only: makes τ0 unique (numerical)
     alpha_fraction: float = 0.5  # α = alpha_fraction × its upper bound at the first state
 
     def validate(self) -> None:

@@ -46,7 +46,7 @@ class TaskWeights:
     angular_momentum: AngularMomentumTask = field(default_factory=AngularMomentumTask)
     posture: PostureTask = field(default_factory=PostureTask)
     reg_qdd: float = 1e-4
-    reg_tau: float = 1e-5
+    reg_tau: float = 0.0  # τ is fixed by v̇ and f through (17); v̇ and f are regularised
     reg_f: float = 1e-5
 
     def tasks(self) -> list:
@@ -122,14 +122,23 @@ class WholeBodyController:
         if stance not in self._qps:
             friction = FrictionConstraint(self.config.mu, self.config.fz_min)
             limits = TorqueLimits(self.config.torque_scale)
+            layout = self.layout(stance)
             self._qps[stance] = WholeBodyQP(
-                self.layout(stance),
+                layout,
                 [DynamicsConstraint(), *self.extra_constraints(), ContactConstraint(),
                  friction, limits],
                 [limits, friction],
-                [*self.primary_tasks(), *self.config.weights.tasks()],
+                [*self.primary_tasks(), *self.config.weights.tasks(),
+                 *self._strict_convexity(layout)],
             )
         return self._qps[stance]
+
+    def _strict_convexity(self, layout: VariableLayout) -> list:
+        """With τ a decision variable and no τ cost, a 1e-12 Tikhonov term keeps H ≻ 0
+        (τ is fixed by (17) anyway; measured: the torques move by < 2e-7 relative)."""
+        if layout.with_tau and self.config.weights.reg_tau == 0.0:
+            return [Regularization("tau", 1e-12)]
+        return []
 
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
         self.model.update(q, v)

@@ -51,18 +51,24 @@ class QPContext:
     jbar_t: np.ndarray | None = None
     _grasp: dict[str, np.ndarray] = field(default_factory=dict)
     _jct: dict[str, np.ndarray] = field(default_factory=dict)
+    _offsets: dict[str, np.ndarray] = field(default_factory=dict)
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def grasp(self, side: str) -> np.ndarray:
         """G (6, 12): corner forces of a sole -> wrench (force, moment about the sole point)."""
         if side not in self._grasp:
-            foot = self.model.feet[side]
-            corners = self.model.desc.feet[side].corners @ foot.rot.T  # world offsets
             g = np.empty((6, 12))
             g[0:3] = _FORCE_SUM
-            g[3:6] = skew_row(corners)
+            g[3:6] = skew_row(self.corner_offsets(side))
             self._grasp[side] = g
         return self._grasp[side]
+
+    def corner_offsets(self, side: str) -> np.ndarray:
+        """(4, 3) world-frame offsets [m] of the sole's corners from the sole point."""
+        if side not in self._offsets:
+            foot = self.model.feet[side]
+            self._offsets[side] = self.model.desc.feet[side].corners @ foot.rot.T
+        return self._offsets[side]
 
     def contact_jacobian_t(self, side: str) -> np.ndarray:
         """Σ_j J_cj^T over the sole's corners, as an (nv, 12) map from its corner forces."""

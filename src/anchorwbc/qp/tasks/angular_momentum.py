@@ -25,7 +25,6 @@ class AngularMomentumTask:
         lay, model = ctx.layout, ctx.model
         if not lay.stance:
             return None
-        corners = np.concatenate([
-            model.feet[side].pos + model.desc.feet[side].corners @ model.feet[side].rot.T
-            for side in lay.stance])
-        return lay.f, skew_row(corners - model.com), -self.gain * model.angular_momentum
+        arms = np.concatenate([ctx.corner_offsets(side) + (model.feet[side].pos - model.com)
+                               for side in lay.stance])
+        return lay.f, skew_row(arms), -self.gain * model.angular_momentum
