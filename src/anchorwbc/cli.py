@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -79,7 +80,8 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     config = WalkConfig(controller=args.controller, gait=gait, seconds=args.seconds,
                         world_rate=args.world_rate, control_rate=args.control_rate,
                         early_touchdown=args.early_touchdown,
-                        controller_config=controller_config)
+                        controller_config=controller_config,
+                        turn_per_step=math.radians(args.turn), plan_file=args.plan)
     print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
           f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
     t0 = time.perf_counter()
@@ -90,6 +92,141 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
           f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
     return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.campaign import (  # noqa: PLC0415
+        format_summary,
+        parse_overrides,
+        run_scenario_campaign,
+    )
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    try:
+        summary = run_scenario_campaign(
+            args.scenario, args.trials, controllers, args.seed, args.workers, args.backend,
+            args.db, ray_address=args.ray_address, overrides=parse_overrides(args.set),
+            progress=not args.no_progress)
+    except CampaignInterrupted as exc:
+        print(format_summary(args.scenario, exc.summary, args.db), file=sys.stderr)
+        return 130
+    print(format_summary(args.scenario, summary, args.db))
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.report import write_report  # noqa: PLC0415
+
+    try:
+        path = write_report(args.db, args.out)
+    except FileNotFoundError as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.reproduce import reproduce  # noqa: PLC0415
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    t0 = time.perf_counter()
+    try:
+        path = reproduce(args.out, workers=args.workers, quick=args.quick, seed=args.seed,
+                         backend=args.backend, ray_address=args.ray_address,
+                         progress=not args.no_progress)
+    except CampaignInterrupted:
+        print(f"interrupted after {time.perf_counter() - t0:.0f} s; re-run the same command "
+              "to resume", file=sys.stderr)
+        return 130
+    print(path)
+    return 0
+
+
+def _add_backend_options(p: argparse.ArgumentParser, workers: int) -> None:
+    p.add_argument("--workers", type=int, default=workers,
+                   help=f"worker processes / Ray tasks in flight ({workers})")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local process pool (default) or Ray")
+    p.add_argument("--ray-address", default=None, help="Ray cluster address (default: local)")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+
+
+def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
+    camp = sub.add_parser("campaign", help="run/resume a paired Monte-Carlo campaign of a "
+                                           "Sec. IV scenario into a SQLite result file")
+    camp.add_argument("scenario", help="stand, stand_push, noise, push, terrain, model_error "
+                                       "or high_com")
+    camp.add_argument("--trials", type=int, required=True, help="number of trials")
+    camp.add_argument("--controllers", default="proposed,standard",
+                      help="comma-separated controllers (proposed,standard)")
+    camp.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
+    camp.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    camp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="scenario option override (JSON value), repeatable")
+    _add_backend_options(camp, workers=1)
+    camp.set_defaults(func=_cmd_campaign)
+
+    rep = sub.add_parser("report", help="write report.md and figures from a result file")
+    rep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    rep.add_argument("--out", default="out/report", help="output directory (out/report)")
+    rep.set_defaults(func=_cmd_report)
+
+    repro = sub.add_parser("reproduce", help="run all Sec. IV campaigns at the paper's counts "
+                                             "into OUT/results.sqlite, then the report")
+    repro.add_argument("--out", default="out/reproduce", help="output directory")
+    repro.add_argument("--quick", action="store_true",
+                       help="smoke run: 4 trials per Table II scenario, 6 noise trials")
+    repro.add_argument("--seed", type=int, default=2021, help="campaign seed (2021)")
+    _add_backend_options(repro, workers=2)
+    repro.set_defaults(func=_cmd_reproduce)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from anchorwbc.bench import BenchConfig, format_report, run_bench  # noqa: PLC0415
+    from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
+
+    controllers = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
+    config = BenchConfig(controllers=controllers, seconds=args.seconds, warmup=args.warmup,
+                         peer=args.peer)
+    print(f"anchorwbc bench: {', '.join(controllers)} at 1 kHz, {args.warmup:g} s warm-up + "
+          f"{args.seconds:g} s measured each" + (f", peer {args.peer}" if args.peer else ""),
+          file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        result = run_bench(config, progress=lambda msg: print(f"  {msg}", file=sys.stderr))
+    except PeerUnavailable as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+    print(format_report(result))
+    if args.json:
+        from pathlib import Path  # noqa: PLC0415
+
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {path}", file=sys.stderr)
+    print(f"wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
+    bench = sub.add_parser("bench", help="time the controllers' hot path closed loop at 1 kHz "
+                                         "(optionally against TSID); see docs/performance.md")
+    bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    bench.add_argument("--peer", choices=["tsid"], default=None,
+                       help="replay the standard controller's states through the same QP in "
+                            "TSID (needs pip install -e .[peers])")
+    bench.add_argument("--seconds", type=float, default=6.0,
+                       help="measured simulated time per controller [s] (6 = 6000 steps)")
+    bench.add_argument("--warmup", type=float, default=0.5,
+                       help="discarded simulated warm-up per controller [s] (0.5)")
+    bench.add_argument("--controllers", default="proposed,standard",
+                       help="comma-separated controllers (proposed,standard)")
+    bench.set_defaults(func=_cmd_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -126,6 +263,11 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--com-height", type=float, help="LIP CoM height [m]")
     walk.add_argument("--seconds", type=float, default=None,
                       help="duration [s] (default: the whole plan)")
+    walk.add_argument("--turn", type=float, default=0.0,
+                      help="heading change per step [deg] for curved walking (0)")
+    walk.add_argument("--plan", metavar="PLAN.json",
+                      help="walk a footstep plan from a JSON file (schema: "
+                           "anchorwbc.planning.footsteps) instead of the generated one")
     walk.add_argument("--early-touchdown", action="store_true",
                       help="switch a swing foot to stance when it touches down early")
     walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
@@ -133,6 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_controller_options(walk)
     _add_media_options(walk)
     walk.set_defaults(func=_cmd_walk)
+    _add_experiment_parsers(sub)
+    _add_bench_parser(sub)
     return parser
 
 

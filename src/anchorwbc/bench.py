@@ -1,0 +1,308 @@
+"""Timing benchmark of the whole-body controllers (``anchorwbc bench``).
+
+For each controller the default walking plan (:func:`anchorwbc.scenarios.walk.build_walk`)
+is run closed loop with the QP at 1 kHz and the world at 1 kHz.  The first ``warmup``
+seconds of simulated time (default 0.5 s: imports, first QP builds, caches) are run but
+discarded; the next ``seconds`` (default 6 s = 6000 control steps, enough for stable p99
+figures: the p99 then rests on 60 samples) are measured.  Per control step we record the
+controller's own split (``controller.timing``: ``model_us``, ``assembly_us``,
+``solve_us``, ``step_us``), the wall time of the world step (``world.step(tau, 1)``) and of
+the planner reference, and derive
+
+* *Python glue* = step − model − solve (everything of the step that is neither MuJoCo's
+  model terms nor the QP solver: QP assembly in NumPy, references, bookkeeping), and
+* the closed-loop *real-time factor* = simulated time / wall time of the loop (state
+  read-out incl. foot contacts, planner reference, controller step, world step; the fall
+  check every 100 steps is not timed).
+
+Everything is measured through the public API only (``controller.step`` and its
+``timing``), so the figures follow whatever the controllers' hot path currently is.
+
+With ``peer="tsid"`` the standard controller's states (q, v and its reference) are
+recorded during its run and replayed, interleaved step by step in the same process,
+through a fresh standard controller and through the same QP formulated in TSID
+(:mod:`anchorwbc.peers.tsid_peer`); the ratio of the two step medians is reported.
+"""
+
+from __future__ import annotations
+
+import gc
+import importlib.metadata
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from anchorwbc.controllers.base import ControlReference
+from anchorwbc.scenarios.walk import WalkConfig, build_walk
+from anchorwbc.simulation import FallCriteria, fall_reason
+
+PHASES = ("model_us", "assembly_us", "solve_us", "step_us")
+VERSION_PACKAGES = ("numpy", "scipy", "mujoco", "daqp", "proxsuite", "anchorwbc", "tsid",
+                    "libtsid", "pin", "eiquadprog")
+
+
+@dataclass
+class BenchConfig:
+    """What ``anchorwbc bench`` runs (see module docstring)."""
+
+    controllers: tuple[str, ...] = ("proposed", "standard")
+    seconds: float = 6.0  # measured simulated time per controller [s]
+    warmup: float = 0.5  # discarded simulated time before measuring [s]
+    control_rate: float = 1000.0  # Hz
+    world_rate: float = 1000.0  # Hz
+    peer: str | None = None  # "tsid" or None
+
+    def validate(self) -> None:
+        if self.seconds <= 0 or self.warmup < 0:
+            raise ValueError("seconds must be positive and warmup non-negative")
+        if not self.controllers:
+            raise ValueError("at least one controller is needed")
+        if self.peer not in (None, "tsid"):
+            raise ValueError(f"unknown peer {self.peer!r}; the only peer is 'tsid'")
+
+
+@dataclass
+class RecordedState:
+    """One control step of a closed-loop run: what the controller saw and was asked."""
+
+    q: np.ndarray
+    v: np.ndarray
+    t: float
+    ref: ControlReference
+
+
+@dataclass
+class ControllerRun:
+    """Per-step timings [µs] of one controller's closed-loop run."""
+
+    name: str
+    samples: dict[str, np.ndarray]
+    simulated_s: float
+    loop_wall_s: float
+    steps: int
+    qp_failures: int
+    fell: bool
+    fall_reason: str | None
+    states: list[RecordedState] = field(default_factory=list)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.simulated_s / self.loop_wall_s if self.loop_wall_s > 0 else float("nan")
+
+
+def percentiles(x: np.ndarray) -> dict[str, float]:
+    """Median, p90 and p99 of a sample [same unit]."""
+    x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        return {"median": float("nan"), "p90": float("nan"), "p99": float("nan")}
+    med, p90, p99 = np.percentile(x, [50.0, 90.0, 99.0])
+    return {"median": float(med), "p90": float(p90), "p99": float(p99)}
+
+
+def run_controller(name: str, config: BenchConfig, record: bool = False,
+                   progress: Callable[[str], None] | None = None) -> ControllerRun:
+    """Closed-loop run of one controller on the default walking plan, timed per step."""
+    walk = WalkConfig(controller=name, control_rate=config.control_rate,
+                      world_rate=config.world_rate)
+    world, controller, _plan, _lip, _gait, reference = build_walk(walk)
+    dt_world = float(world.model.opt.timestep)
+    substeps = max(1, int(round(controller.control_dt / dt_world)))
+    dt_control = substeps * dt_world
+    n_warm = int(round(config.warmup / dt_control))
+    n_meas = int(round(config.seconds / dt_control))
+    state = world.state()
+    controller.reset(state.q, state.v, state.t)
+    keys = (*PHASES, "world_step_us", "state_us", "reference_us", "loop_us")
+    buf = {k: np.full(n_meas, np.nan) for k in keys}
+    criteria = FallCriteria()
+    states: list[RecordedState] = []
+    fell, reason, failures, k = False, None, 0, 0
+    clock = time.perf_counter
+    for i in range(n_warm + n_meas):
+        t0 = clock()
+        state = world.state()
+        ts = clock()
+        ref = reference(state.t, state)
+        t1 = clock()
+        out = controller.step(state.q, state.v, state.t, ref)
+        t2 = clock()
+        world.step(out.tau, substeps)
+        t3 = clock()
+        if i >= n_warm:
+            timing = controller.timing
+            for p in PHASES:
+                buf[p][k] = timing[p]
+            buf["world_step_us"][k] = (t3 - t2) * 1e6 / substeps
+            buf["state_us"][k] = (ts - t0) * 1e6
+            buf["reference_us"][k] = (t1 - ts) * 1e6
+            buf["loop_us"][k] = (t3 - t0) * 1e6
+            failures += int(out.fallback)
+            k += 1
+            if record:
+                states.append(RecordedState(state.q, state.v, state.t, ref))
+        if not out.ok:
+            fell, reason = True, f"controller failure: {out.status}"
+            break
+        if i % 100 == 99:
+            reason = fall_reason(world, criteria)
+            if reason is not None:
+                fell = True
+                break
+    samples = {key: val[:k] for key, val in buf.items()}
+    samples["glue_us"] = samples["step_us"] - samples["model_us"] - samples["solve_us"]
+    if progress is not None:
+        progress(f"{name}: {k} steps measured" + (f" (fell: {reason})" if fell else ""))
+    return ControllerRun(name, samples, k * dt_control, float(np.sum(samples["loop_us"])) * 1e-6,
+                         k, failures, fell, reason, states)
+
+
+def controller_summary(run: ControllerRun) -> dict:
+    """The JSON entry of one controller (percentiles in µs, see :func:`run_bench`)."""
+    s = run.samples
+    out: dict = {k: percentiles(s[k]) for k in (*PHASES, "world_step_us", "glue_us",
+                                                 "state_us", "reference_us", "loop_us")}
+    step_med = out["step_us"]["median"]
+    out["glue_fraction"] = out["glue_us"]["median"] / step_med if step_med > 0 else float("nan")
+    out["realtime_factor_1khz"] = run.realtime_factor
+    out["steps"] = run.steps
+    out["simulated_s"] = run.simulated_s
+    out["qp_failures"] = run.qp_failures
+    out["fell"] = run.fell
+    out["fall_reason"] = run.fall_reason
+    return out
+
+
+def machine_info() -> dict:
+    """CPU model, core counts, Python and platform of this machine."""
+    cpu = platform.processor() or "unknown"
+    physical: set[tuple[str, str]] = set()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            phys, core = "0", None
+            for line in fh:
+                key, _, value = line.partition(":")
+                key, value = key.strip(), value.strip()
+                if key == "model name":
+                    cpu = value
+                elif key == "physical id":
+                    phys = value
+                elif key == "core id":
+                    core = value
+                elif not key and core is not None:
+                    physical.add((phys, core))
+                    core = None
+            if core is not None:
+                physical.add((phys, core))
+    except OSError:
+        pass
+    affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    return {
+        "cpu": cpu,
+        "logical_cores": os.cpu_count(),
+        "physical_cores": len(physical) or None,
+        "usable_cores": affinity,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE"),
+        "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+    }
+
+
+def package_versions() -> dict[str, str | None]:
+    """Installed versions of the packages on the timed path (None when absent)."""
+    out: dict[str, str | None] = {}
+    for name in VERSION_PACKAGES:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def run_bench(config: BenchConfig, progress: Callable[[str], None] | None = None) -> dict:
+    """Run the benchmark; returns the JSON-ready result.
+
+    Shape: ``{"machine": {...}, "versions": {...}, "config": {...}, "controllers": {name:
+    {"step_us": {"median", "p90", "p99"}, "solve_us": ..., "model_us": ...,
+    "assembly_us": ..., "world_step_us": ..., "glue_us": ..., "realtime_factor_1khz": ...,
+    ...}}, "peer": {"tsid": {"step_us": ..., "ratio_standard_over_tsid": ..., ...}}}`` (the
+    ``peer`` entry only with ``peer="tsid"``).  Raises
+    :class:`~anchorwbc.peers.PeerUnavailable` before running anything when the peer is
+    requested but not installed."""
+    config.validate()
+    peer_mod = None
+    if config.peer == "tsid":
+        from anchorwbc.peers import tsid_peer  # noqa: PLC0415
+
+        tsid_peer.require()
+        peer_mod = tsid_peer
+    result: dict = {"machine": machine_info(), "versions": package_versions(),
+                    "config": {"seconds": config.seconds, "warmup": config.warmup,
+                               "control_rate": config.control_rate,
+                               "world_rate": config.world_rate,
+                               "controllers": list(config.controllers)},
+                    "controllers": {}}
+    runs: dict[str, ControllerRun] = {}
+    for name in config.controllers:
+        record = peer_mod is not None and name == "standard"
+        gc.collect()
+        runs[name] = run_controller(name, config, record=record, progress=progress)
+        result["controllers"][name] = controller_summary(runs[name])
+    if peer_mod is not None:
+        states = runs["standard"].states if "standard" in runs else run_controller(
+            "standard", config, record=True, progress=progress).states
+        gc.collect()
+        result["peer"] = {"tsid": peer_mod.compare(states, config.control_rate,
+                                                   progress=progress)}
+    return result
+
+
+def _row(label: str, p: dict[str, float]) -> str:
+    return f"  {label:<24}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
+
+
+def format_report(result: dict) -> str:
+    """Human-readable tables of :func:`run_bench`'s result."""
+    m, cfg = result["machine"], result["config"]
+    lines = [f"machine: {m['cpu']}, {m['logical_cores']} logical cores "
+             f"({m['physical_cores']} physical, {m['usable_cores']} usable), "
+             f"Python {m['python']}, {m['platform']}"
+             + (f", OPENBLAS_CORETYPE={m['openblas_coretype']}" if m["openblas_coretype"]
+                else "")
+             + (f", OPENBLAS_NUM_THREADS={m['openblas_num_threads']}"
+                if m["openblas_num_threads"] else "")
+             + (", load average at start " + "/".join(f"{x:.2f}" for x in m["load_average"])
+                if m["load_average"] else ""),
+             "versions: " + ", ".join(f"{k} {v}" for k, v in result["versions"].items()
+                                      if v is not None),
+             f"run: default walking plan, control {cfg['control_rate']:g} Hz, world "
+             f"{cfg['world_rate']:g} Hz, {cfg['warmup']:g} s warm-up discarded, "
+             f"{cfg['seconds']:g} s measured per controller"]
+    header = f"  {'[µs]':<24}{'median':>10}{'p90':>10}{'p99':>10}"
+    for name, c in result["controllers"].items():
+        lines += ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"
+                  + (f", FELL: {c['fall_reason']}" if c["fell"] else "") + ")", header,
+                  _row("model terms", c["model_us"]),
+                  _row("QP assembly/update", c["assembly_us"]),
+                  _row("QP solve", c["solve_us"]),
+                  _row("whole control step", c["step_us"]),
+                  _row("world step (1 ms)", c["world_step_us"]),
+                  _row("state read-out", c["state_us"]),
+                  _row("planner reference", c["reference_us"]),
+                  _row("whole loop", c["loop_us"]),
+                  _row("Python glue", c["glue_us"]),
+                  f"  glue = step - model - solve: {c['glue_us']['median']:.1f} µs median, "
+                  f"{100.0 * c['glue_fraction']:.0f} % of the step median",
+                  f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}"]
+    peer = result.get("peer", {}).get("tsid")
+    if peer is not None:
+        from anchorwbc.peers.tsid_peer import format_comparison  # noqa: PLC0415
+
+        lines += ["", *format_comparison(peer)]
+    return "\n".join(lines)
+

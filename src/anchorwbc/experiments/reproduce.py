@@ -1,0 +1,187 @@
+"""Run every campaign of the paper's Sec. IV at the paper's counts, then write the report.
+
+``anchorwbc reproduce --out DIR`` runs, for both controllers, into ``DIR/results.sqlite``:
+
+=========== ====== ==============================================
+scenario    trials paper
+=========== ====== ==============================================
+stand       1      Fig. 3
+stand_push  1      Fig. 4
+high_com    4      Table III, Fig. 5 (one trial per CoM height)
+noise       30     Table I (6 levels x 5 noise seeds)
+push        100    Table II
+model_error 100    Table II
+terrain     100    Table II
+=========== ====== ==============================================
+
+and then ``DIR/report.md``. Campaign ids do not depend on the trial count, so ``--quick``
+(4 trials per Table II scenario, one seed per noise level) runs a prefix of the full
+campaigns: a later full run into the same directory reuses those trials. Re-running resumes
+(recorded trials are skipped).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from anchorwbc.experiments.campaign import (
+    DEFAULT_CONTROLLERS,
+    campaign_meta,
+    format_summary,
+    run_scenario_campaign,
+)
+from anchorwbc.experiments.progress import format_duration
+from anchorwbc.experiments.store import ResultStore
+
+__all__ = [
+    "DEFAULT_SEED",
+    "FULL_PLAN",
+    "QUICK_PLAN",
+    "SECONDS_PER_TRIAL",
+    "CampaignPlan",
+    "estimate_seconds",
+    "measured_seconds",
+    "plan_for",
+    "remaining_trials",
+    "reproduce",
+]
+
+DEFAULT_SEED = 2021
+DB_NAME = "results.sqlite"
+DEFAULT_N_CONTROLLERS = len(DEFAULT_CONTROLLERS)
+
+
+@dataclass(frozen=True)
+class CampaignPlan:
+    """One campaign of the reproduction: scenario and number of trials."""
+
+    scenario: str
+    trials: int
+
+
+#: Cheapest first, so that the figures exist early and an interruption loses little.
+FULL_PLAN = (
+    CampaignPlan("stand", 1),
+    CampaignPlan("stand_push", 1),
+    CampaignPlan("high_com", 4),
+    CampaignPlan("noise", 30),
+    CampaignPlan("push", 100),
+    CampaignPlan("model_error", 100),
+    CampaignPlan("terrain", 100),
+)
+QUICK_TABLE_II_TRIALS = 4
+QUICK_PLAN = tuple(
+    CampaignPlan(p.scenario, QUICK_TABLE_II_TRIALS)
+    if p.scenario in ("push", "model_error", "terrain")
+    else CampaignPlan(p.scenario, 6 if p.scenario == "noise" else p.trials)
+    for p in FULL_PLAN
+)
+
+#: Wall time of one trial of one controller [s] on the 2-core dev machine with 2 workers
+#: running concurrently (mean per-trial wall times of a full run, rounded up; pool start-up
+#: not included). Used for the estimate unless the result file already holds at least
+#: ``MIN_MEASURED_ROWS`` measured trials of the scenario.
+SECONDS_PER_TRIAL = {
+    "stand": 3.5,
+    "stand_push": 3.5,
+    "high_com": 3.5,
+    "noise": 4.0,
+    "push": 2.8,
+    "model_error": 2.2,
+    "terrain": 8.2,
+}
+MIN_MEASURED_ROWS = 4
+POOL_STARTUP_S = 3.0  # spawning workers and importing MuJoCo, per campaign
+
+
+def plan_for(quick: bool) -> tuple[CampaignPlan, ...]:
+    """The quick (smoke) or full (paper counts) campaign plan."""
+    return QUICK_PLAN if quick else FULL_PLAN
+
+
+def remaining_trials(db: Path, plan: CampaignPlan, controllers: Sequence[str],
+                     seed: int) -> int:
+    """Trials of ``plan`` (all controllers) not yet recorded in ``db``."""
+    total = plan.trials * len(controllers)
+    if not db.is_file():
+        return total
+    meta = campaign_meta(plan.scenario, plan.trials, controllers, seed)
+    with ResultStore(db) as store:
+        done = store.done_keys(meta.campaign_id)
+    wanted = {(c, i) for c in controllers for i in range(plan.trials)}
+    return len(wanted - done)
+
+
+def measured_seconds(db: Path, scenario: str) -> float | None:
+    """Mean wall time of the finished trials of ``scenario`` already in ``db`` (if enough)."""
+    if not db.is_file():
+        return None
+    with ResultStore(db) as store:
+        walls = [r["wall_time_s"] for r in store.trials(scenario=scenario)
+                 if r["error"] is None and r["wall_time_s"] is not None]
+    return sum(walls) / len(walls) if len(walls) >= MIN_MEASURED_ROWS else None
+
+
+def estimate_seconds(remaining: int, scenario: str, workers: int,
+                     per_trial: float | None = None) -> float:
+    """Expected wall time of ``remaining`` trials of ``scenario`` with ``workers`` workers
+    (``per_trial`` [s] defaults to :data:`SECONDS_PER_TRIAL`)."""
+    if remaining == 0:
+        return 0.0
+    if per_trial is None:
+        per_trial = SECONDS_PER_TRIAL.get(scenario, 5.0)
+    parallel = min(workers, remaining)
+    return remaining * per_trial / parallel + (POOL_STARTUP_S if workers > 1 else 0.0)
+
+
+def _print_estimate(todo: Sequence[tuple[CampaignPlan, int]], workers: int, db: Path,
+                    stream: TextIO) -> float:
+    total = 0.0
+    print(f"reproduce: {len(todo)} campaigns into {db}, workers={workers}", file=stream)
+    for plan, remaining in todo:
+        measured = measured_seconds(db, plan.scenario) if remaining else None
+        per_trial = measured if measured is not None else SECONDS_PER_TRIAL.get(plan.scenario)
+        secs = estimate_seconds(remaining, plan.scenario, workers, per_trial)
+        total += secs
+        source = "measured" if measured is not None else "table"
+        print(f"  {plan.scenario:<12} {plan.trials:>4} trials x {DEFAULT_N_CONTROLLERS} "
+              f"controllers, {remaining:>4} runs to do at ~{per_trial or 5.0:.1f} s "
+              f"({source}): ~{format_duration(secs)}", file=stream)
+    print(f"expected wall time ~{format_duration(total)}", file=stream)
+    return total
+
+
+def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
+              seed: int = DEFAULT_SEED, backend: str = "local", ray_address: str | None = None,
+              progress: bool = True, stream: TextIO | None = None) -> Path:
+    """Run (or resume) all campaigns of the plan into ``out/results.sqlite``, then write
+    ``out/report.md``. Returns the report path.
+
+    Raises:
+        CampaignInterrupted: Ctrl-C / SIGTERM (re-run the same command to resume).
+    """
+    from anchorwbc.experiments.report import write_report  # noqa: PLC0415
+
+    stream = stream if stream is not None else sys.stderr
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    db = out / DB_NAME
+    controllers = DEFAULT_CONTROLLERS
+    plan = plan_for(quick)
+    todo = [(p, remaining_trials(db, p, controllers, seed)) for p in plan]
+    _print_estimate(todo, workers, db, stream)
+    start = time.monotonic()
+    for item, _ in todo:
+        summary = run_scenario_campaign(item.scenario, item.trials, controllers, seed, workers,
+                                        backend, db, ray_address=ray_address,
+                                        progress=progress)
+        print(format_summary(item.scenario, summary, db), file=stream)
+    report = write_report(db, out)
+    print(f"total wall time {format_duration(time.monotonic() - start)}; report {report}",
+          file=stream)
+    return report
