@@ -145,3 +145,23 @@ def test_plan_file_must_start_at_the_feet(tmp_path):
     save_plan(straight_plan(start_position=(3.0, 0.0, 0.0)), path)
     with pytest.raises(ValueError, match="initial left foothold"):
         run_walk(WalkConfig(plan_file=str(path), seconds=0.1))
+
+
+def test_early_touchdown_on_a_raised_foothold():
+    """A 2 cm slab under the first foothold: with early touchdown the swing foot switches to
+    stance when it lands on the slab, before the planned touchdown, at the slab's height."""
+    from anchorwbc.robots.mjcf import TerrainBox
+    from anchorwbc.scenarios.walk import build_walk
+    from anchorwbc.world import WorldConfig
+
+    _, _, plan, *_ = build_walk(WalkConfig())
+    target = plan.steps[0].target.position
+    slab = TerrainBox((target[0], target[1], 0.01), (0.2, 0.12, 0.01))
+    world, ctrl, plan, _, gait, reference = build_walk(
+        WalkConfig(early_touchdown=True), world_config=WorldConfig(terrain=(slab,)))
+    result = run_closed_loop(world, ctrl, reference, 4.5)
+    assert not result.fell
+    (event, *_) = gait.touchdowns
+    assert event.side == plan.steps[0].side
+    assert event.t < plan.steps[0].t_touchdown
+    assert abs(event.position[2] - 0.02) < 0.005
