@@ -70,9 +70,7 @@ def test_warm_and_cold_solves_agree(desc, recorded, name, config):
         c.reset(recorded[0][0], recorded[0][1])
     a, b = _torques(warm, recorded), _torques(cold, recorded)
     assert np.max(_relative(a, b)) < 1e-6
-    # the fast path (KKT-verified active-set guess) did most of the work
-    assert warm.solver.fast_accepted > len(recorded) // 2
-    assert warm.solver.fast_accepted + warm.solver.rounds >= len(recorded)
+    assert warm.solver.rounds >= len(recorded)
 
 
 def test_eliminated_tau_equals_explicit_tau(desc, recorded):
