@@ -27,7 +27,6 @@ through a fresh standard controller and through the same QP formulated in TSID
 from __future__ import annotations
 
 import gc
-import importlib.metadata
 import os
 import platform
 import time
@@ -37,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from anchorwbc.controllers.base import ControlReference
+from anchorwbc.experiments.store import collect_versions
 from anchorwbc.scenarios.walk import WalkConfig, build_walk
 from anchorwbc.simulation import FallCriteria, fall_reason
 
@@ -215,13 +215,9 @@ def machine_info() -> dict:
 
 def package_versions() -> dict[str, str | None]:
     """Installed versions of the packages on the timed path (None when absent)."""
-    out: dict[str, str | None] = {}
-    for name in VERSION_PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
+    versions = collect_versions(VERSION_PACKAGES)
+    versions.pop("python", None)  # reported with the machine
+    return versions
 
 
 def run_bench(config: BenchConfig, progress: Callable[[str], None] | None = None) -> dict:

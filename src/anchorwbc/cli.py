@@ -39,12 +39,26 @@ def _media(args: argparse.Namespace):
     return media if media.active else None
 
 
-def _proposed_config(args: argparse.Namespace):
-    from anchorwbc.controllers import ProposedConfig  # noqa: PLC0415
+def _controller_config(args: argparse.Namespace):
+    """The chosen controller's configuration from the command line: the shared options
+    (rate, solver, μ) for every controller, the interface options for ``proposed``; None
+    for a third-party controller (its defaults)."""
+    from anchorwbc.controllers import ProposedConfig, StandardConfig  # noqa: PLC0415
 
-    return ProposedConfig(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
-                          control_rate=args.control_rate, solver=args.solver,
-                          formulation=args.formulation, mu=args.mu)
+    shared = {"control_rate": args.control_rate, "solver": args.solver, "mu": args.mu}
+    if args.controller == "proposed":
+        return ProposedConfig(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
+                              formulation=args.formulation, **shared)
+    if args.controller == "standard":
+        return StandardConfig(**shared)
+    return None
+
+
+def _report_run(run, wall: float, paths: dict, args: argparse.Namespace) -> int:
+    print(json.dumps(run.summary, indent=2))
+    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
+          f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
 
 
 def _cmd_stand(args: argparse.Namespace) -> int:
@@ -52,17 +66,14 @@ def _cmd_stand(args: argparse.Namespace) -> int:
 
     config = StandConfig(seconds=args.seconds, reference=args.reference,
                          transition_s=args.transition, world_rate=args.world_rate,
-                         target=tuple(args.target), controller_config=_proposed_config(args))
-    print(f"anchorwbc stand: {args.seconds:g} s, reference {args.reference}, "
-          f"target {list(args.target)} m (feet frame)", file=sys.stderr)
+                         target=tuple(args.target), controller=args.controller,
+                         controller_config=_controller_config(args))
+    print(f"anchorwbc stand: {args.controller} controller, {args.seconds:g} s, reference "
+          f"{args.reference}, target {list(args.target)} m (feet frame)", file=sys.stderr)
     t0 = time.perf_counter()
     run = run_stand(config, media=_media(args))
     wall = time.perf_counter() - t0
-    paths = write_outputs(run, args.out)
-    print(json.dumps(run.summary, indent=2))
-    print(f"wall time {wall:.1f} s; wrote {', '.join(str(p) for p in paths.values())}",
-          file=sys.stderr)
-    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+    return _report_run(run, wall, write_outputs(run, args.out), args)
 
 
 def _cmd_walk(args: argparse.Namespace) -> int:
@@ -76,22 +87,17 @@ def _cmd_walk(args: argparse.Namespace) -> int:
                                                "apex_height", "com_height")
                  if getattr(args, k) is not None}
     gait = replace(gait, **overrides)
-    controller_config = _proposed_config(args) if args.controller == "proposed" else None
     config = WalkConfig(controller=args.controller, gait=gait, seconds=args.seconds,
                         world_rate=args.world_rate, control_rate=args.control_rate,
                         early_touchdown=args.early_touchdown,
-                        controller_config=controller_config,
+                        controller_config=_controller_config(args),
                         turn_per_step=math.radians(args.turn), plan_file=args.plan)
     print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
           f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
     t0 = time.perf_counter()
     run = run_walk(config, media=_media(args))
     wall = time.perf_counter() - t0
-    paths = write_outputs(run, args.out)
-    print(json.dumps(run.summary, indent=2))
-    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
-          f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
-    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+    return _report_run(run, wall, write_outputs(run, args.out), args)
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
@@ -244,6 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="duration of the smooth transition [s] (1)")
     stand.add_argument("--target", type=float, nargs=3, default=[-0.01, 0.05, 0.85],
                        metavar=("X", "Y", "Z"), help="CoM target in the feet frame [m]")
+    stand.add_argument("--controller", default="proposed",
+                       help="registered controller: proposed (default) or standard")
     stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     _add_controller_options(stand)
     _add_media_options(stand)
