@@ -70,3 +70,29 @@ def test_hamiltonian_and_storage_relation(model):
 def test_precision_formula():
     assert cert.precision(2.0, 0.5, 2.0, 1.0) == pytest.approx(1.0)
     assert cert.precision(-1.0, 0.5, 2.0, 1.0) == 0.0
+
+
+def test_controller_logs_the_certificates_of_its_state(desc, model):
+    """The controller's inline V, H, supply and p_int equal the certificates module's."""
+    from anchorwbc.controllers import ControlReference, ProposedController
+    from anchorwbc.world import World
+
+    world = World(desc)
+    ctrl = ProposedController(model)
+    state = world.state()
+    rng = np.random.default_rng(4)
+    v = 0.05 * rng.normal(size=model.nv)
+    ctrl.reset(state.q, v)
+    ctrl.com_model.x2 = model.com + np.array([0.02, -0.01, 0.01])
+    x2 = ctrl.com_model.x2.copy()
+    out = ctrl.step(state.q, v, 0.0, ControlReference(x2, np.zeros(3), np.zeros(3)))
+    e = model.com - x2
+    log = out.log
+    assert log["V"] == pytest.approx(
+        cert.storage(v, model.M, model.J, e, KAPPA, ctrl.alpha, model.mass), rel=1e-12)
+    assert log["H"] == pytest.approx(cert.hamiltonian(v, model.M, e, KAPPA), rel=1e-12)
+    kd = np.full(model.nv, KD)
+    assert log["supply"] == pytest.approx(
+        cert.supply_rate(v, e, log["u2"], model.J, kd, KAPPA), rel=1e-9)
+    assert log["p_int"] == pytest.approx(log["p_null"] - v @ (kd * v), rel=1e-12)
+    assert log["interface_residual"] < 1e-6
