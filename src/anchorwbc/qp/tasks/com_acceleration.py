@@ -19,10 +19,17 @@ class ComAccelerationTask:
     weight: float = 1e3
     name: str = "CoM acceleration (22)"
 
+    def __post_init__(self) -> None:
+        self._a: dict[tuple[int, float], np.ndarray] = {}  # constant per layout
+
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         if ctx.refs.com_acc_des is None or not ctx.layout.stance:
             return None
-        m = ctx.model.mass
-        a = np.tile(np.eye(3) / m, (1, ctx.layout.num_corners))
-        b = np.asarray(ctx.refs.com_acc_des) + np.array([0.0, 0.0, GRAVITY])
-        return ctx.layout.f, a, b
+        key = (ctx.layout.num_corners, ctx.model.mass)
+        if key not in self._a:
+            self._a[key] = np.tile(np.eye(3) / ctx.model.mass, (1, ctx.layout.num_corners))
+        b = np.asarray(ctx.refs.com_acc_des) + _G_UP
+        return ctx.layout.f, self._a[key], b
+
+
+_G_UP = np.array([0.0, 0.0, GRAVITY])
