@@ -54,7 +54,12 @@ def _controller_config(args: argparse.Namespace):
     return None
 
 
-def _report_run(run, wall: float, paths: dict, args: argparse.Namespace) -> int:
+def _run_and_report(run_fn, config, write_outputs, args: argparse.Namespace) -> int:
+    """Run a scenario with the media options, write its outputs, print the summary."""
+    t0 = time.perf_counter()
+    run = run_fn(config, media=_media(args))
+    wall = time.perf_counter() - t0
+    paths = write_outputs(run, args.out)
     print(json.dumps(run.summary, indent=2))
     print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
           f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
@@ -70,10 +75,7 @@ def _cmd_stand(args: argparse.Namespace) -> int:
                          controller_config=_controller_config(args))
     print(f"anchorwbc stand: {args.controller} controller, {args.seconds:g} s, reference "
           f"{args.reference}, target {list(args.target)} m (feet frame)", file=sys.stderr)
-    t0 = time.perf_counter()
-    run = run_stand(config, media=_media(args))
-    wall = time.perf_counter() - t0
-    return _report_run(run, wall, write_outputs(run, args.out), args)
+    return _run_and_report(run_stand, config, write_outputs, args)
 
 
 def _cmd_walk(args: argparse.Namespace) -> int:
@@ -94,10 +96,7 @@ def _cmd_walk(args: argparse.Namespace) -> int:
                         turn_per_step=math.radians(args.turn), plan_file=args.plan)
     print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
           f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
-    t0 = time.perf_counter()
-    run = run_walk(config, media=_media(args))
-    wall = time.perf_counter() - t0
-    return _report_run(run, wall, write_outputs(run, args.out), args)
+    return _run_and_report(run_walk, config, write_outputs, args)
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
