@@ -48,12 +48,16 @@ class EnergyShapingInterface:
         return kd
 
     def affine(
-        self, tau_g: np.ndarray, jac: np.ndarray, error: np.ndarray, v: np.ndarray
+        self, tau_g: np.ndarray, jac: np.ndarray, error: np.ndarray, v: np.ndarray,
+        kd: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(a, B) with u_V = a + B u2; ``error`` is y1 − y2 [m], ``jac`` the CoM Jacobian J."""
-        kd = self.kd_diag(v.shape[0])
-        a = tau_g - 2.0 * self.kappa * (jac.T @ error) - kd * v
-        b = kd[:, None] * jac.T
+        """(a, B) with u_V = a + B u2; ``error`` is y1 − y2 [m], ``jac`` the CoM Jacobian J.
+
+        ``kd`` may pass a precomputed :meth:`kd_diag` (the controller's hot path does)."""
+        kd = self.kd_diag(v.shape[0]) if kd is None else kd
+        jt = jac.T
+        a = tau_g - (2.0 * self.kappa) * (jt @ error) - kd * v
+        b = kd[:, None] * jt
         return a, b
 
     def __call__(

@@ -69,7 +69,6 @@ class ProposedController(WholeBodyController):
         super().__init__(model, config or ProposedConfig())
         self.interface = EnergyShapingInterface(self.config.kappa, self.config.kd)
         self.kd = self.interface.kd_diag(model.nv).copy()
-        self._kd_col = self.kd[:, None]
         self._eye3 = np.eye(3)
         self.gain = self.config.lip_gain * np.eye(3)
         self.com_model = ComIntegrator()
@@ -106,10 +105,8 @@ class ProposedController(WholeBodyController):
         self._x2 = x2.copy()
         self._e = model.com - x2
         self._u2_des = lip_interface(x2, ref.p_lip, ref.v_lip, self.gain)
-        jt = model.J.T
-        uv_a = model.tau_g - (2.0 * self.config.kappa) * (jt @ self._e) - self.kd * model.v
-        uv_b = self._kd_col * jt  # u_V = a + B u2, eq. (8)
-        minv_jt = model.solve_M(jt)  # M^-1 J^T (nv, 3)
+        uv_a, uv_b = self.interface.affine(model.tau_g, model.J, self._e, model.v, self.kd)
+        minv_jt = model.solve_M(model.J.T)  # M^-1 J^T (nv, 3)
         # Λ = (J M^-1 J^T)^-1 = m I for the CoM Jacobian (tested to 1e-8); its deviation
         # at this state is logged as lambda_err
         self._lam_err = float(np.abs(model.mass * (model.J @ minv_jt) - self._eye3).max())

@@ -179,12 +179,3 @@ class WholeBodyController:
             status=result.status, solve_time_us=result.solve_time_us,
             fallback=not result.ok, forces=x[lay.f].copy(), qdd=x[lay.qdd].copy(), log=log,
         )
-
-    def applied_input(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
-        """u1 = Sᵀτ + Σ J_cjᵀ f_cj of eq. (7) for a solution x."""
-        lay = ctx.layout
-        u1 = np.zeros(self.model.nv)
-        u1[6:] = ctx.tau_of(x)
-        for side in lay.stance:
-            u1 += ctx.contact_jacobian_t(side) @ x[lay.foot_forces(side)]
-        return u1
