@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import anchorwbc  # noqa: F401 - first: sets single-threaded BLAS before numpy loads
 import numpy as np
 import pytest
 
