@@ -118,7 +118,10 @@ class ProposedController(WholeBodyController):
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()
         self.com_model.step(u2, self.control_dt)
-        return self._certificates(ctx, u2, x)
+        log = self._certificates(ctx, u2, x)
+        if not result.ok:  # no solution: the solution-dependent powers are unknown
+            log.update(p_null=np.nan, p_int=np.nan, interface_residual=np.nan)
+        return log
 
     def _certificates(self, ctx: QPContext, u2: np.ndarray, x: np.ndarray) -> dict:
         """The certificates of this step, from quantities already computed (see
