@@ -157,8 +157,8 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "max_foot_slip_m": slip,
         "foot_lost_contact": bool(lost),
         "min_foot_contact_points": int(min(np.min(a[f"{s}_contacts"]) for s in SIDES)),
-        "p_int_max_w": _finite(np.max(a["p_int"])),
-        "p_null_max_w": _finite(np.max(a["p_null"])),
+        "p_int_max_w": _finite_max(a["p_int"]),
+        "p_null_max_w": _finite_max(a["p_null"]),
         "qp_failures": int(result.qp_failures),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
@@ -169,6 +169,13 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
                         ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
         summary.update(certificate_summary(controller, a))
     return summary
+
+
+def _finite_max(x: np.ndarray) -> float | None:
+    """Largest finite entry, or None (JSON null) if there is none."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(x.max()) if x.size else None
 
 
 def _finite(x) -> float | None:
