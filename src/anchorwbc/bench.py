@@ -258,8 +258,10 @@ def run_bench(config: BenchConfig, progress: Callable[[str], None] | None = None
     return result
 
 
-def _row(label: str, p: dict[str, float]) -> str:
-    return f"  {label:<24}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
+def percentile_row(label: str, p: dict[str, float], width: int = 24) -> str:
+    """One printed table row: label, then median, p90 and p99 [µs]."""
+    return f"  {label:<{width}}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
+
 
 
 def format_report(result: dict) -> str:
@@ -283,15 +285,15 @@ def format_report(result: dict) -> str:
     for name, c in result["controllers"].items():
         lines += ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"
                   + (f", FELL: {c['fall_reason']}" if c["fell"] else "") + ")", header,
-                  _row("model terms", c["model_us"]),
-                  _row("QP assembly/update", c["assembly_us"]),
-                  _row("QP solve", c["solve_us"]),
-                  _row("whole control step", c["step_us"]),
-                  _row("world step (1 ms)", c["world_step_us"]),
-                  _row("state read-out", c["state_us"]),
-                  _row("planner reference", c["reference_us"]),
-                  _row("whole loop", c["loop_us"]),
-                  _row("Python glue", c["glue_us"]),
+                  percentile_row("model terms", c["model_us"]),
+                  percentile_row("QP assembly/update", c["assembly_us"]),
+                  percentile_row("QP solve", c["solve_us"]),
+                  percentile_row("whole control step", c["step_us"]),
+                  percentile_row("world step (1 ms)", c["world_step_us"]),
+                  percentile_row("state read-out", c["state_us"]),
+                  percentile_row("planner reference", c["reference_us"]),
+                  percentile_row("whole loop", c["loop_us"]),
+                  percentile_row("Python glue", c["glue_us"]),
                   f"  glue = step - model - solve: {c['glue_us']['median']:.1f} µs median, "
                   f"{100.0 * c['glue_fraction']:.0f} % of the step median",
                   f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}"]

@@ -593,8 +593,10 @@ def format_comparison(peer: dict) -> list[str]:
     """Printable lines of :func:`compare`'s result."""
     eq, ag, st = peer["equivalence"], peer["agreement"], peer["standard_replay"]
 
+    from anchorwbc.bench import percentile_row  # noqa: PLC0415
+
     def row(label: str, p: dict) -> str:
-        return f"  {label:<28}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
+        return percentile_row(label, p, width=28)
 
     return [
         f"TSID peer: the standard QP in TSID, {peer['states']} recorded standard-controller "
