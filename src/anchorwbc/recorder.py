@@ -67,6 +67,13 @@ class Recorder:
         return path
 
 
+def max_ignoring_nan(x: np.ndarray) -> float | None:
+    """Largest entry ignoring NaN (columns a controller does not log are NaN); None when
+    there is no finite entry at all."""
+    x = np.asarray(x, dtype=float)
+    return float(np.nanmax(x)) if x.size and np.any(np.isfinite(x)) else None
+
+
 def load_log(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, object]]:
     """Read a log written by :meth:`Recorder.save`: (columns, meta)."""
     with np.load(path) as data:

@@ -5,11 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from anchorwbc import certificates as cert
-
-
-def _max(x: np.ndarray) -> float | None:
-    x = np.asarray(x, dtype=float)
-    return float(np.nanmax(x)) if x.size and np.any(np.isfinite(x)) else None
+from anchorwbc.recorder import max_ignoring_nan
 
 
 def run_metrics(result, controller, wall_time_s: float) -> dict:
@@ -24,8 +20,8 @@ def run_metrics(result, controller, wall_time_s: float) -> dict:
         "failure_reason": result.fall_reason,
         "fall_time_s": result.fall_time,
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
-        "max_com_error_m": _max(a["com_error"]),
-        "max_output_error_m": _max(a["output_error"]),
+        "max_com_error_m": max_ignoring_nan(a["com_error"]),
+        "max_output_error_m": max_ignoring_nan(a["output_error"]),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
         "wall_time_s": float(wall_time_s),
@@ -33,7 +29,7 @@ def run_metrics(result, controller, wall_time_s: float) -> dict:
         "simulated_s": float(a["t"][-1] + dt) if len(a["t"]) else 0.0,
         "epsilon_estimate_m": None,
     }
-    ot = _max(a["ot"])
+    ot = max_ignoring_nan(a["ot"])
     alpha = getattr(controller, "alpha", 0.0)
     if ot is not None and alpha > 0:
         kappa = controller.config.kappa

@@ -29,7 +29,7 @@ from anchorwbc.planning.footsteps import FootstepPlan, curved_plan, load_plan
 from anchorwbc.planning.gait import GaitSchedule
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.qp.context import SwingTarget
-from anchorwbc.recorder import Recorder
+from anchorwbc.recorder import Recorder, max_ignoring_nan
 from anchorwbc.robots.description import SIDES, valkyrie
 from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
@@ -217,8 +217,7 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
             1 for k in done if plan.steps[k].t_touchdown + 0.3 <= (result.fall_time or 0)),
         "steps_planned": len(plan.steps),
         "max_com_error_m": float(np.max(a["com_error"])),
-        "max_output_error_m": float(np.nanmax(a["output_error"])) if np.any(
-            np.isfinite(a["output_error"])) else None,
+        "max_output_error_m": max_ignoring_nan(a["output_error"]),
         "max_foothold_error_m": float(max(errors)) if errors else None,
         "max_torque_jump_nm": switch_jump,
         "max_torque_jump_any_step_nm": float(np.max(jumps)),
