@@ -35,11 +35,9 @@ def fall_reason(world: World, criteria: FallCriteria) -> str | None:
     d = world.data
     if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
         return "non-finite state"
-    pelvis = world.data.xpos[world.model.body(world.desc.root).id]
-    if pelvis[2] < criteria.min_pelvis_height:
+    if world.pelvis_position()[2] < criteria.min_pelvis_height:
         return "pelvis below height threshold"
-    torso_z = world.data.xmat[world.model.body(world.desc.torso).id].reshape(3, 3)[:, 2]
-    if np.arccos(np.clip(torso_z[2], -1.0, 1.0)) > criteria.max_tilt:
+    if np.arccos(np.clip(world.torso_up()[2], -1.0, 1.0)) > criteria.max_tilt:
         return "torso tilt"
     others = world.non_foot_ground_contacts()
     if others:
@@ -125,7 +123,7 @@ def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReferenc
         tau_sq=float(out.tau @ out.tau), p_null=log.get("p_null", np.nan),
         p_int=log.get("p_int", np.nan), supply=log.get("supply", np.nan),
         ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),
-        pelvis=world.data.xpos[world.model.body(world.desc.root).id].copy(),
+        pelvis=world.pelvis_position(),
         **{f"{s}_sole": soles[s][0] for s in SIDES},
         **{f"{s}_stance": int(s in ref.stance) for s in SIDES},
         **{f"{s}_contacts": contacts[s].num_points for s in SIDES},

@@ -89,6 +89,7 @@ class World:
         self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
         self._root = self.model.body(desc.root).id
+        self._torso = self.model.body(desc.torso).id
         self._force6 = np.zeros(6)
         self.reset()
 
@@ -153,6 +154,14 @@ class World:
     def com(self) -> np.ndarray:
         """True whole-body centre of mass [m] in world (the paper's y1 = x_com(q), eq. 6)."""
         return self.data.subtree_com[self._root].copy()
+
+    def pelvis_position(self) -> np.ndarray:
+        """True position [m] of the root (pelvis) frame."""
+        return self.data.xpos[self._root].copy()
+
+    def torso_up(self) -> np.ndarray:
+        """The torso frame's z axis in world coordinates (for tilt checks)."""
+        return self.data.xmat[self._torso].reshape(3, 3)[:, 2].copy()
 
     def sole_pose(self, side: str) -> tuple[np.ndarray, np.ndarray]:
         """True sole-frame position [m] and rotation matrix of one foot."""
