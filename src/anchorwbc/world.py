@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from anchorwbc.robots.description import SIDES, RobotDescription
-from anchorwbc.robots.mjcf import FLOOR, ContactParams, TerrainBox, build_model, nominal_qpos
+from anchorwbc.robots.mjcf import ContactParams, TerrainBox, build_model, nominal_qpos
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,6 @@ class World:
                                  contact=self.config.contact, terrain=self.config.terrain)
         self.data = mujoco.MjData(self.model)
         self._perturb_masses(self.config.link_masses)
-        self._floor_geoms = {self.model.geom(FLOOR).id}
         self._push_bodies = {p.body: self.model.body(p.body).id for p in self.config.pushes}
         self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}

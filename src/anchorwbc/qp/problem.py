@@ -55,13 +55,6 @@ class WholeBodyQP:
         n = self.problem.H.shape[0]
         return self.problem.H.reshape(-1)[cols.start * (n + 1):cols.stop * (n + 1):n + 1]
 
-    def block(self, name: str) -> slice:
-        """Rows of the constraint block called ``name``."""
-        for con, rows in self._blocks:
-            if con.name == name:
-                return rows
-        raise KeyError(name)
-
     def assemble(self, ctx: QPContext) -> QPProblem:
         p = self.problem
         p.H.fill(0.0)
