@@ -70,7 +70,9 @@ def test_warm_and_cold_solves_agree(desc, recorded, name, config):
         c.reset(recorded[0][0], recorded[0][1])
     a, b = _torques(warm, recorded), _torques(cold, recorded)
     assert np.max(_relative(a, b)) < 1e-6
-    assert warm.solver.rounds >= len(recorded)
+    s = warm.solver  # the warm path was taken, not only the cold fallback
+    print(name, s.warm_hits, s.corrected, s.cold_solves)
+    assert s.warm_hits + s.corrected >= len(recorded) // 2
 
 
 def test_eliminated_tau_equals_explicit_tau(desc, recorded):

@@ -150,7 +150,7 @@ def test_failed_solve_falls_back_to_held_torque(desc, model):
         def solve(self, problem):
             from anchorwbc.qp.solver import QPResult
 
-            return QPResult(np.zeros(problem.H.shape[0]), False, "forced failure", 1.0)
+            return QPResult(np.zeros(problem.n), False, "forced failure", 1.0)
 
     world = World(desc)
     state = world.state()

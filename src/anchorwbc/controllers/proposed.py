@@ -69,7 +69,6 @@ class ProposedController(WholeBodyController):
         super().__init__(model, config or ProposedConfig())
         self.interface = EnergyShapingInterface(self.config.kappa, self.config.kd)
         self.kd = self.interface.kd_diag(model.nv).copy()
-        self._eye3 = np.eye(3)
         self.gain = self.config.lip_gain * np.eye(3)
         self.com_model = ComIntegrator()
         self.alpha = 0.0
@@ -106,14 +105,13 @@ class ProposedController(WholeBodyController):
         self._e = model.com - x2
         self._u2_des = lip_interface(x2, ref.p_lip, ref.v_lip, self.gain)
         uv_a, uv_b = self.interface.affine(model.tau_g, model.J, self._e, model.v, self.kd)
-        minv_jt = model.solve_M(model.J.T)  # M^-1 J^T (nv, 3)
-        # Λ = (J M^-1 J^T)^-1 = m I for the CoM Jacobian (tested to 1e-8); its deviation
-        # at this state is logged as lambda_err
-        self._lam_err = float(np.abs(model.mass * (model.J @ minv_jt) - self._eye3).max())
-        self._jbar = model.mass * minv_jt  # J̄ = M^-1 J^T Λ
+        # J̄ = M⁻¹ Jᵀ Λ with Λ = (J M⁻¹ Jᵀ)⁻¹ = m I for the CoM Jacobian (tested to 1e-8)
+        self._jbar = model.solve_M(model.J.T) * model.mass  # (nv, 3)
+        jbar_t = self._jbar.T
+        self._jb_b = jbar_t @ uv_b  # J̄ᵀ K_D Jᵀ (3, 3)
         refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
                               swing=ref.swing, load=ref.load)
-        return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": self._jbar.T}
+        return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": jbar_t, "jbar_uv_B": self._jb_b}
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()
@@ -124,33 +122,40 @@ class ProposedController(WholeBodyController):
         return log
 
     def _certificates(self, ctx: QPContext, u2: np.ndarray, x: np.ndarray) -> dict:
-        """The certificates of this step, from quantities already computed (see
-        :mod:`anchorwbc.certificates` for the definitions)."""
+        """The certificates of this step, from quantities already computed; the reference
+        definitions are in :mod:`anchorwbc.certificates` (tests compare the two)."""
         model, lay, kc, e = self.model, ctx.layout, self.config.kappa, self._e
-        v, mass, alpha = model.v, model.mass, self.alpha
-        mv = model.M @ v
-        jv = model.com_vel
+        v, mass, alpha, jac = model.v, model.mass, self.alpha, model.J
+        vmv = float(v @ (model.M @ v))
+        jv = jac @ v
         ee = float(e @ e)
-        # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution
-        u1 = model.M @ x[lay.qdd] + model.bias + model.damping
-        du = u1 - (ctx.uv_a + ctx.uv_B @ u2)  # = Nᵀτ0
+        jve = float(jv @ e)
+        # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
+        # u1 − u_V = Nᵀτ0
+        du = model.M @ x[lay.qdd] + ctx.passive - ctx.uv_a - ctx.uv_B @ u2
         p_null = float(v @ du)
         kdv = self.kd * v
+        jkdv = jac @ kdv
+        jbar_t = ctx.jbar_t
         if self._full:
-            residual = du - nullspace_projector_t(model.J, self._jbar.T) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(jac, jbar_t) @ x[lay.tau0]
         else:
-            residual = self._jbar.T @ du
+            residual = jbar_t @ du
+        # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms:
+        # z1 = −2u2 + αm Jv + α J̄ᵀK_D(Jᵀu2 − v) − α J̄ᵀ C v + 2α²κm Jv,
+        # z2 = J K_D v / κ − αm Jv
+        z1 = (-2.0 * u2 + (alpha * mass * (1.0 + 2.0 * alpha * kc)) * jv + alpha * (
+            self._jb_b @ u2 - jbar_t @ (kdv + model.bias - model.tau_g)))
+        z2 = jkdv / kc - (alpha * mass) * jv
         return {
             "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
-            "V": float(v @ mv) / (2.0 * kc) + ee + alpha * mass * float(jv @ e),  # (9)
-            "H": 0.5 * float(v @ mv) + kc * ee,  # (10)
+            "V": vmv / (2.0 * kc) + ee + alpha * mass * jve,  # (9)
+            "H": 0.5 * vmv + kc * ee,  # (10)
             "output_error": float(np.sqrt(ee)),
             "p_null": p_null,
             "p_int": p_null - float(v @ kdv),
-            "supply": float((model.J @ kdv - 2.0 * kc * e) @ u2),
-            "ot": cert.other_terms(v, e, u2, model.J, self._jbar, model.bias - model.tau_g,
-                                   self.kd, kc, alpha, mass),
-            "lambda_err": self._lam_err,
+            "supply": float((jkdv - 2.0 * kc * e) @ u2),
+            "ot": float(z1 @ e + z2 @ u2),
             "interface_residual": float(np.abs(residual).max()),
         }

@@ -17,6 +17,7 @@ import numpy as np
 
 from anchorwbc.controllers.base import ControlOutput, ControlReference
 from anchorwbc.model import NominalModel
+from anchorwbc.qp.active_set import ActiveSetWarmStart
 from anchorwbc.qp.constraints import (
     ContactConstraint,
     DynamicsConstraint,
@@ -34,7 +35,6 @@ from anchorwbc.qp.tasks import (
     SwingFootTask,
     TorsoOrientationTask,
 )
-from anchorwbc.qp.warm_start import ScreenedSolver
 
 
 @dataclass
@@ -66,7 +66,7 @@ class WbcConfig:
     torque_scale: float = 1.0
     max_failures: int = 20
     eliminate_tau: bool = True  # τ from the actuated rows of (17) instead of a variable
-    warm_start: bool = True  # exact constraint screening (anchorwbc.qp.warm_start)
+    warm_start: bool = True  # verified active-set warm start (anchorwbc.qp.active_set)
     weights: TaskWeights = field(default_factory=TaskWeights)
 
     def validate(self) -> None:
@@ -88,7 +88,7 @@ class WholeBodyController:
         self.config = config
         self.model = model
         self.control_dt = 1.0 / config.control_rate
-        self.solver = ScreenedSolver(make_solver(config.solver), enabled=config.warm_start)
+        self.solver = ActiveSetWarmStart(make_solver(config.solver), enabled=config.warm_start)
         self._qps: dict[tuple[str, ...], WholeBodyQP] = {}
         self._last_tau = np.zeros(model.nu)
         self.failures = 0
@@ -161,7 +161,7 @@ class WholeBodyController:
         lay = qp.layout
         if result.ok:
             x = result.x
-            tau = ctx.tau_of(x)
+            tau = qp.torques(ctx, x)
             self._last_tau = tau
             self.consecutive_failures = 0
         else:

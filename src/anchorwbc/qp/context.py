@@ -37,9 +37,12 @@ class StepReferences:
     load: dict[str, float] = field(default_factory=dict)
 
 
-@dataclass
+@dataclass(slots=True)
 class QPContext:
-    """Model terms, interface terms and references shared by all tasks and constraints."""
+    """Model terms, interface terms and references shared by all tasks and constraints.
+
+    Per-foot contact terms (corner offsets, grasp map, Σ J_cjᵀ) are computed on first use
+    in a step and shared by the blocks that need them."""
 
     model: NominalModel
     layout: VariableLayout
@@ -49,32 +52,37 @@ class QPContext:
     uv_B: np.ndarray | None = None
     # J̄^T = Λ J M^{-1} (3, nv), the dynamically consistent generalized inverse's transpose
     jbar_t: np.ndarray | None = None
-    _grasp: dict[str, np.ndarray] = field(default_factory=dict)
-    _jct: dict[str, np.ndarray] = field(default_factory=dict)
-    _offsets: dict[str, np.ndarray] = field(default_factory=dict)
+    jbar_uv_B: np.ndarray | None = None  # J̄^T uv_B (3, 3): the reduced (18)'s u2 block
+    passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)
+    _feet: dict = field(default_factory=dict)  # side -> (offsets, grasp, Σ J_cᵀ)
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        if self.passive is None:
+            self.passive = self.model.bias + self.model.damping
+
+    def _contact(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        terms = self._feet.get(side)
+        if terms is None:
+            foot = self.model.feet[side]
+            offsets = self.model.desc.feet[side].corners @ foot.rot.T
+            grasp = np.empty((6, 12))
+            grasp[0:3] = _FORCE_SUM
+            grasp[3:6] = skew_row(offsets)
+            terms = self._feet[side] = (offsets, grasp, foot.jac.T @ grasp)
+        return terms
 
     def grasp(self, side: str) -> np.ndarray:
         """G (6, 12): corner forces of a sole -> wrench (force, moment about the sole point)."""
-        if side not in self._grasp:
-            g = np.empty((6, 12))
-            g[0:3] = _FORCE_SUM
-            g[3:6] = skew_row(self.corner_offsets(side))
-            self._grasp[side] = g
-        return self._grasp[side]
+        return self._contact(side)[1]
 
     def corner_offsets(self, side: str) -> np.ndarray:
         """(4, 3) world-frame offsets [m] of the sole's corners from the sole point."""
-        if side not in self._offsets:
-            foot = self.model.feet[side]
-            self._offsets[side] = self.model.desc.feet[side].corners @ foot.rot.T
-        return self._offsets[side]
+        return self._contact(side)[0]
 
     def contact_jacobian_t(self, side: str) -> np.ndarray:
         """Σ_j J_cj^T over the sole's corners, as an (nv, 12) map from its corner forces."""
-        if side not in self._jct:
-            self._jct[side] = self.model.feet[side].jac.T @ self.grasp(side)
-        return self._jct[side]
+        return self._contact(side)[2]
 
     def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
@@ -91,13 +99,6 @@ class QPContext:
                 t[:, lay.qdd] = model.M[6:]
                 for side in lay.stance:
                     t[:, lay.foot_forces(side)] = -self.contact_jacobian_t(side)[6:]
-                t0[:] = (model.bias + model.damping)[6:]
+                t0[:] = self.passive[6:]
             self._tau_map = (t, t0)
         return self._tau_map
-
-    def tau_of(self, x: np.ndarray) -> np.ndarray:
-        """Joint torques [N m] of a solution x."""
-        if self.layout.with_tau:
-            return x[self.layout.tau].copy()
-        t, t0 = self.tau_affine()
-        return t @ x + t0

@@ -55,6 +55,11 @@ class VariableLayout:
         start = self.f.start + 3 * CORNERS_PER_FOOT * k
         return slice(start, start + 3 * CORNERS_PER_FOOT)
 
+    def normal_forces(self, side: str) -> slice:
+        """Slice (stride 3) of the four corners' normal components f_z of one stance foot."""
+        fs = self.foot_forces(side)
+        return slice(fs.start + 2, fs.stop, 3)
+
     @property
     def num_corners(self) -> int:
         return CORNERS_PER_FOOT * len(self.stance)

@@ -1,9 +1,17 @@
 """Assembly of the whole-body QP from tasks and constraints, built once per contact structure.
 
 A :class:`WholeBodyQP` owns preallocated arrays for one :class:`VariableLayout` (a stance
-set and formulation).  Each control step it zeroes and refills them in place from the
-tasks (cost  Σ_k w_k ‖A_k x − b_k‖² , i.e. H = 2 Σ w AᵀA, g = −2 Σ w Aᵀb) and the constraint
-blocks, and hands them to the solver.
+set and formulation) and refills them in place every control step.
+
+Cost.  The tasks' terms Σ_k w_k ‖A_k x − b_k‖² are kept in the *structured* form
+½ xᵀHx + gᵀx with H = diag(h) + RᵀR: identity tasks (A_k = I on a block of variables, such
+as the posture task and the regularisations) add 2w_k to the diagonal h, every other task
+contributes its rows √(2w_k) A_k to R (r ≈ 10-15 rows in all) and g = −Σ 2w_k A_kᵀ b_k.
+The dense H (n × n) is never formed on the hot path; the warm-started solver
+(:mod:`anchorwbc.qp.active_set`) works with R directly, and a cold solver forms H on demand.
+
+Constraints.  Each block writes the same entries of its rows every step (its sparsity
+pattern is fixed by the layout), so the rows are zeroed once, when the QP is built.
 """
 
 from __future__ import annotations
@@ -13,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from anchorwbc.qp.constraints.base import BoundConstraint, Constraint
+from anchorwbc.qp.constraints.torque_limits import TorqueLimits
 from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPProblem
@@ -33,32 +42,41 @@ class WholeBodyQP:
         self.constraints = list(constraints)
         self.bounds = list(bounds)
         self.tasks = list(tasks)
-        n = layout.n
         self._blocks: list[tuple[Constraint, slice]] = []
         row = 0
         for con in self.constraints:
             k = con.num_rows(layout)
             self._blocks.append((con, slice(row, row + k)))
             row += k
-        m = row
-        equality = np.zeros(m, dtype=bool)
+        equality = np.zeros(row, dtype=bool)
+        self._tau_rows: slice | None = None  # the rows τ = T x + t0 of (21), if any
         for con, rows in self._blocks:
             equality[rows] = con.equality
+            if isinstance(con, TorqueLimits) and not layout.with_tau:
+                self._tau_rows = rows
         self._first = True
-        self.problem = QPProblem(
-            H=np.zeros((n, n)), g=np.zeros(n), lb=np.full(n, -np.inf), ub=np.full(n, np.inf),
-            C=np.zeros((m, n)), cl=np.zeros(m), cu=np.zeros(m), equality=equality,
-        )
-
-    def _diag_view(self, cols: slice) -> np.ndarray:
-        """Writable view of the diagonal entries H[i, i] for i in ``cols``."""
-        n = self.problem.H.shape[0]
-        return self.problem.H.reshape(-1)[cols.start * (n + 1):cols.stop * (n + 1):n + 1]
+        self.problem = QPProblem.allocate(layout.n, equality, num_cost_rows=0)
 
     def assemble(self, ctx: QPContext) -> QPProblem:
         p = self.problem
-        p.H.fill(0.0)
-        p.g.fill(0.0)
+        self._assemble_cost(ctx, p)
+        first = self._first
+        for con, rows in self._blocks:
+            con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], first)
+        self._first = False
+        p.lb.fill(-np.inf)
+        p.ub.fill(np.inf)
+        for bound in self.bounds:
+            bound.fill_bounds(ctx, p.lb, p.ub)
+        return p
+
+    def _assemble_cost(self, ctx: QPContext, p: QPProblem) -> None:
+        """h, R and g of the structured cost (see the module docstring)."""
+        diag = p.h_diag
+        diag.fill(0.0)
+        g = np.zeros(p.n)
+        terms = []
+        nrows = 0
         for task in self.tasks:
             if task.weight == 0.0:
                 continue
@@ -67,21 +85,32 @@ class WholeBodyQP:
                 continue
             cols, a, b = term
             w2 = 2.0 * task.weight
-            if a is None:  # identity: the term is w ‖x[cols] − b‖²
-                self._diag_view(cols)[:] += w2
-                p.g[cols] -= w2 * b
+            if a is None:  # identity: the term is w ‖x[cols] − b‖² (b None: b = 0)
+                diag[cols] += w2
+                if b is not None:
+                    g[cols] -= w2 * b
             else:
-                p.H[cols, cols] += w2 * (a.T @ a)
-                p.g[cols] -= w2 * (a.T @ b)
-        for con, rows in self._blocks:
-            if getattr(con, "static_matrix", False):
-                con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], first=self._first)
-            else:
-                p.C[rows].fill(0.0)
-                con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows])
-        self._first = False
-        p.lb.fill(-np.inf)
-        p.ub.fill(np.inf)
-        for bound in self.bounds:
-            bound.fill_bounds(ctx, p.lb, p.ub)
-        return p
+                terms.append((cols, np.sqrt(w2), a, b))
+                nrows += a.shape[0]
+        rows = np.zeros((nrows, p.n))
+        rho = np.empty(nrows)
+        i = 0
+        for cols, sw, a, b in terms:
+            k = a.shape[0]
+            np.multiply(a, sw, out=rows[i:i + k, cols])
+            np.multiply(b, sw, out=rho[i:i + k])
+            i += k
+        g -= rows.T @ rho
+        p.h_rows = rows
+        p.g[:] = g
+
+    def torques(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
+        """Joint torques [N m] of a solution x: x[τ] when τ is a decision variable, else the
+        actuated rows of (17), which are the torque-limit rows τ = T x + t0 of (21)."""
+        lay = self.layout
+        if lay.with_tau:
+            return x[lay.tau].copy()
+        if self._tau_rows is None:
+            t, t0 = ctx.tau_affine()
+            return t @ x + t0
+        return self.problem.C[self._tau_rows] @ x + ctx.passive[lay.nv - lay.nu:]

@@ -1,8 +1,12 @@
 """One small interface over the QP solvers: DAQP (default, exact dual active set) and ProxQP.
 
 A problem is  min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub,  cl ≤ C x ≤ cu, where rows with
-``equality[i]`` set have cl = cu.  Infinite bounds are ±inf.  Every solve returns a
-:class:`QPResult` with a status; no solver error propagates as an exception.
+``equality[i]`` set have cl = cu.  Infinite bounds are ±inf.  The Hessian is either dense
+(``H``) or given in the *structured* form of a weighted least-squares cost,
+H = diag(h_diag) + RᵀR with R = ``h_rows`` (one row per scalar residual, scaled by √(2w)),
+which :mod:`anchorwbc.qp.active_set` exploits; :meth:`QPProblem.hessian` gives the dense
+matrix either way.  Every solve returns a :class:`QPResult` with a status; no solver error
+propagates as an exception.
 """
 
 from __future__ import annotations
@@ -18,9 +22,14 @@ DAQP_INF = 1e30
 
 @dataclass
 class QPProblem:
-    """Dense QP data (see module docstring); arrays are owned by the caller."""
+    """QP data (see module docstring); arrays are owned by the caller.
 
-    H: np.ndarray
+    :meth:`allocate` lays the bounds and rows out as one stack, G = [I; C] with
+    ``limits`` = [[lb; cl], [ub; cu]], and makes ``lb``, ``ub``, ``C``, ``cl``, ``cu``
+    views of it (the layout DAQP and :mod:`anchorwbc.qp.active_set` work in);
+    :meth:`stacked` returns the stack, building it for a problem made field by field."""
+
+    H: np.ndarray | None
     g: np.ndarray
     lb: np.ndarray
     ub: np.ndarray
@@ -28,15 +37,69 @@ class QPProblem:
     cl: np.ndarray
     cu: np.ndarray
     equality: np.ndarray  # bool (m,)
+    h_diag: np.ndarray | None = None  # structured Hessian: diag(h_diag) + h_rowsᵀ h_rows
+    h_rows: np.ndarray | None = None
+    G: np.ndarray | None = None  # (n + m, n) stack [I; C] when allocated
+    limits: np.ndarray | None = None  # (2, n + m): rows [lb; cl] and [ub; cu]
+
+    @classmethod
+    def allocate(cls, n: int, equality: np.ndarray, num_cost_rows: int | None = None,
+                 ) -> QPProblem:
+        """Zeroed storage for n variables and ``len(equality)`` rows; bounds ±inf.  With
+        ``num_cost_rows`` the Hessian is structured (``h_diag``, ``h_rows`` allocated),
+        otherwise dense."""
+        m = equality.shape[0]
+        stack = np.zeros((n + m, n))
+        stack[:n] = np.eye(n)
+        limits = np.zeros((2, n + m))
+        lower, upper = limits
+        lower[:n], upper[:n] = -np.inf, np.inf
+        structured = num_cost_rows is not None
+        return cls(
+            H=None if structured else np.zeros((n, n)), g=np.zeros(n),
+            lb=lower[:n], ub=upper[:n], C=stack[n:], cl=lower[n:], cu=upper[n:],
+            equality=np.asarray(equality, dtype=bool),
+            h_diag=np.zeros(n) if structured else None,
+            h_rows=np.zeros((num_cost_rows, n)) if structured else None,
+            G=stack, limits=limits)
+
+    @property
+    def n(self) -> int:
+        return self.g.shape[0]
+
+    @property
+    def structured(self) -> bool:
+        return self.H is None
+
+    def hessian(self) -> np.ndarray:
+        """The dense Hessian H (formed from the structured factors when ``H`` is None)."""
+        if self.H is not None:
+            return self.H
+        h = self.h_rows.T @ self.h_rows
+        h.reshape(-1)[:: self.n + 1] += self.h_diag
+        return h
+
+    def stacked(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G, limits): G = [I; C] and limits = [[lb; cl], [ub; cu]] (2, n + m)."""
+        if self.G is not None:
+            return self.G, self.limits
+        return (np.concatenate([np.eye(self.n), self.C]),
+                np.array([np.concatenate([self.lb, self.cl]),
+                          np.concatenate([self.ub, self.cu])]))
 
 
 @dataclass(frozen=True)
 class QPResult:
+    """A solve's outcome.  ``duals`` (when the solver gives them) are the multipliers of the
+    bounds then the rows, with Hx + g + [I; C]ᵀ duals = 0 at the optimum: positive where an
+    upper bound is active, negative where a lower one is."""
+
     x: np.ndarray
     ok: bool
     status: str
     solve_time_us: float
     iterations: int = -1
+    duals: np.ndarray | None = None
 
 
 class QPSolver(Protocol):
@@ -58,25 +121,25 @@ class DaqpSolver:
         self.iter_limit = iter_limit
 
     def solve(self, problem: QPProblem) -> QPResult:
-        n = problem.H.shape[0]
-        bu = np.concatenate([problem.ub, problem.cu])
-        bl = np.concatenate([problem.lb, problem.cl])
-        np.minimum(bu, DAQP_INF, out=bu)
-        np.maximum(bl, -DAQP_INF, out=bl)
+        n = problem.n
+        _, (bl, bu) = problem.stacked()
+        bu = np.minimum(bu, DAQP_INF)
+        bl = np.maximum(bl, -DAQP_INF)
         sense = np.zeros(bu.shape[0], dtype=np.int32)
         sense[n:][problem.equality] = 5
         t0 = time.perf_counter()
         try:
             x, _, flag, info = self._daqp.solve(
-                problem.H, problem.g, problem.C, bu, bl, sense,
+                problem.hessian(), problem.g, problem.C, bu, bl, sense,
                 primal_tol=self.primal_tol, iter_limit=self.iter_limit,
             )
         except Exception as exc:  # a solver failure must never crash a run
             return QPResult(np.zeros(n), False, f"exception: {exc}", _us(t0))
         elapsed = _us(t0)
         ok = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+        info = info if isinstance(info, dict) else {}
         return QPResult(np.asarray(x), ok, f"daqp exitflag {flag}", elapsed,
-                        int(info.get("iterations", -1)) if isinstance(info, dict) else -1)
+                        int(info.get("iterations", -1)), info.get("lam"))
 
 
 class ProxqpSolver:
@@ -92,7 +155,7 @@ class ProxqpSolver:
         self.max_iter = max_iter
 
     def solve(self, problem: QPProblem) -> QPResult:
-        n = problem.H.shape[0]
+        n = problem.n
         eq = problem.equality
         A, b = problem.C[eq], problem.cu[eq]
         Ci, lo, hi = problem.C[~eq], problem.cl[~eq], problem.cu[~eq]
@@ -104,8 +167,8 @@ class ProxqpSolver:
             qp.settings.max_iter = self.max_iter
             qp.settings.verbose = False
             big = 1e20
-            qp.init(problem.H, problem.g, A, b, Ci, np.maximum(lo, -big), np.minimum(hi, big),
-                    np.maximum(problem.lb, -big), np.minimum(problem.ub, big))
+            qp.init(problem.hessian(), problem.g, A, b, Ci, np.maximum(lo, -big),
+                    np.minimum(hi, big), np.maximum(problem.lb, -big), np.minimum(problem.ub, big))
             qp.solve()
         except Exception as exc:
             return QPResult(np.zeros(n), False, f"exception: {exc}", _us(t0))

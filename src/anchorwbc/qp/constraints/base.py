@@ -13,17 +13,20 @@ from anchorwbc.qp.layout import VariableLayout
 class Constraint(Protocol):
     """A block of linear rows of the QP.  ``equality`` blocks have lo = hi.
 
-    A constraint whose matrix never changes for a layout may set ``static_matrix = True``;
-    its ``fill`` then takes a ``first`` flag and need only write the rows when it is set
-    (the bounds ``lo``/``hi`` are still refreshed every step)."""
+    ``fill`` writes the block in place every step.  The rows are zeroed once, when the QP is
+    built, and are *not* cleared between steps: a block must write the same entries every
+    step (its sparsity pattern is fixed by the layout).  ``first`` is set on the first fill
+    of a QP, so that entries that never change (e.g. the friction pyramids) are written
+    once; the bounds ``lo``/``hi`` are refreshed every step."""
 
     name: str
     equality: bool
 
     def num_rows(self, layout: VariableLayout) -> int: ...
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Write the block (``rows`` is a zeroed (k, n) view of C)."""
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool) -> None:
+        """Write the block (``rows`` is a (k, n) view of C, see above)."""
 
 
 class BoundConstraint(Protocol):

@@ -24,7 +24,8 @@ class ContactConstraint:
     def num_rows(self, layout: VariableLayout) -> int:
         return 6 * len(layout.stance)
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool = False) -> None:
         lay = ctx.layout
         for k, side in enumerate(lay.stance):
             foot = ctx.model.feet[side]

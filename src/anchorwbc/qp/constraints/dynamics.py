@@ -24,13 +24,14 @@ class DynamicsConstraint:
     def num_rows(self, layout: VariableLayout) -> int:
         return layout.nv if layout.with_tau else layout.nv - layout.nu
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool = False) -> None:
         lay, model = ctx.layout, ctx.model
         k = rows.shape[0]
         rows[:, lay.qdd] = model.M[:k]
-        if lay.with_tau:
+        if lay.with_tau and first:
             rows[6:, lay.tau] = -np.eye(lay.nu)
         for side in lay.stance:
-            rows[:, lay.foot_forces(side)] = -ctx.contact_jacobian_t(side)[:k]
-        lo[:] = -(model.bias[:k] + model.damping[:k])
+            np.negative(ctx.contact_jacobian_t(side)[:k], out=rows[:, lay.foot_forces(side)])
+        np.negative(ctx.passive[:k], out=lo)
         hi[:] = lo

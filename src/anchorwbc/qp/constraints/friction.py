@@ -33,13 +33,13 @@ class FrictionConstraint:
     inscribed: bool = True
     name: str = "friction pyramids (20)"
     equality: bool = False
-    static_matrix: bool = True  # the rows never change for a layout: written once
 
     def num_rows(self, layout: VariableLayout) -> int:
         return 4 * layout.num_corners + len(layout.stance)
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = True) -> None:
+        """The pyramid rows never change for a layout: written on the first fill only."""
         lay = ctx.layout
         n_pyr = 4 * lay.num_corners
         if first:
@@ -63,13 +63,11 @@ class FrictionConstraint:
             rows[r + 3, iy], rows[r + 3, iz] = -1.0, -mu
         n_pyr = 4 * lay.num_corners
         for k, side in enumerate(lay.stance):
-            fs = lay.foot_forces(side)
-            rows[n_pyr + k, np.arange(fs.start + 2, fs.stop, 3)] = 1.0
+            rows[n_pyr + k, lay.normal_forces(side)] = 1.0
 
     def fill_bounds(self, ctx: QPContext, lb: np.ndarray, ub: np.ndarray) -> None:
         for side in ctx.layout.stance:
-            fs = ctx.layout.foot_forces(side)
-            fz = np.arange(fs.start + 2, fs.stop, 3)
+            fz = ctx.layout.normal_forces(side)
             lb[fz] = self.fz_min * _load(ctx, side)
             ub[fz] = self.fz_max
 

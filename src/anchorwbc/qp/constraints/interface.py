@@ -43,20 +43,21 @@ class InterfaceConstraint:
     def num_rows(self, layout: VariableLayout) -> int:
         return layout.nv if self.full else 3
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool = False) -> None:
         lay = ctx.layout
         a, b, jbar_t = ctx.uv_a, ctx.uv_B, ctx.jbar_t
         if self.full:
-            rows[6:, lay.tau] = np.eye(lay.nu)
+            if first:
+                rows[6:, lay.tau] = np.eye(lay.nu)
             for side in lay.stance:
                 rows[:, lay.foot_forces(side)] = ctx.contact_jacobian_t(side)
             rows[:, lay.u2] = -b
             rows[:, lay.tau0] = -nullspace_projector_t(ctx.model.J, jbar_t)
             lo[:] = a
         else:
-            model = ctx.model
-            lam_j = jbar_t @ model.M  # = Λ J
-            rows[:, lay.qdd] = lam_j
-            rows[:, lay.u2] = -jbar_t @ b
-            lo[:] = jbar_t @ (a - model.bias - model.damping)
+            # J̄ᵀ M = Λ J M⁻¹ M = Λ J (= m J: Λ = m I for the CoM Jacobian, tested)
+            rows[:, lay.qdd] = jbar_t @ ctx.model.M
+            rows[:, lay.u2] = -(jbar_t @ b if ctx.jbar_uv_B is None else ctx.jbar_uv_B)
+            np.dot(jbar_t, a - ctx.passive, out=lo)
         hi[:] = lo

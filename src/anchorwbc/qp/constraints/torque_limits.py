@@ -22,14 +22,20 @@ class TorqueLimits:
     def num_rows(self, layout: VariableLayout) -> int:
         return 0 if layout.with_tau else layout.nu
 
-    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        if ctx.layout.with_tau:
+    def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             first: bool = False) -> None:
+        """Rows τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f of (17), τ_min − t0 ≤ · ≤ τ_max − t0."""
+        lay, model = ctx.layout, ctx.model
+        if lay.with_tau:
             return
-        t, t0 = ctx.tau_affine()
-        tau_max = self.scale * ctx.model.tau_max
-        rows[:] = t
-        lo[:] = -tau_max - t0
-        hi[:] = tau_max - t0
+        nb = lay.nv - lay.nu
+        rows[:, lay.qdd] = model.M[nb:]
+        for side in lay.stance:
+            np.negative(ctx.contact_jacobian_t(side)[nb:], out=rows[:, lay.foot_forces(side)])
+        t0 = ctx.passive[nb:]
+        tau_max = self.scale * model.tau_max
+        np.subtract(-tau_max, t0, out=lo)
+        np.subtract(tau_max, t0, out=hi)
 
     def fill_bounds(self, ctx: QPContext, lb: np.ndarray, ub: np.ndarray) -> None:
         if ctx.layout.with_tau:

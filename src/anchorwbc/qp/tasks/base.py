@@ -13,7 +13,10 @@ class Task(Protocol):
     name: str
     weight: float
 
-    def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
+    def residual(
+        self, ctx: QPContext,
+    ) -> tuple[slice, np.ndarray | None, np.ndarray | None] | None:
         """(cols, A, b) of the term, or ``None`` when the task is inactive this step.
 
-        ``A`` may be ``None`` for the identity (the term is then w ‖x[cols] − b‖²)."""
+        ``A`` may be ``None`` for the identity (the term is then w ‖x[cols] − b‖², and
+        ``b`` may be ``None`` for b = 0)."""

@@ -22,7 +22,6 @@ class Regularization:
             t, t0 = ctx.tau_affine()  # ε‖T x + t0‖²
             return slice(0, ctx.layout.n), t, -t0
         cols = getattr(ctx.layout, self.block)
-        k = cols.stop - cols.start
-        if k == 0:
+        if cols.stop == cols.start:
             return None
-        return cols, None, np.zeros(k)
+        return cols, None, None

@@ -1,0 +1,250 @@
+"""Exact warm start for a sequence of similar QPs: the previous active set, verified by KKT.
+
+Consecutive control steps solve nearly the same QP, and the set of active inequalities
+(unloaded sole corners, a foot's load bound, a friction edge, a torque limit) rarely
+changes between them.  :class:`ActiveSetWarmStart` remembers, per problem object, the
+working set W of the previous solution (equality rows, plus the bounds and inequality rows
+that were active, each with its side) and solves the equality-constrained QP
+
+    min ½ xᵀHx + gᵀx   s.t.   A_W x = b_W
+
+by the range-space (Schur-complement) method: with S = A_W H⁻¹ A_Wᵀ,
+
+    S ν = −b_W − A_W H⁻¹ g,     x = −H⁻¹ (g + A_Wᵀ ν),
+
+so that H x + g + A_Wᵀ ν = 0.  When the Hessian comes in the structured form
+H = D + RᵀR of the whole-body QP (D diagonal, R the r ≈ 10-15 weighted task rows),
+H⁻¹ is applied through the Woodbury identity H⁻¹ = D⁻¹ − D⁻¹Rᵀ(I + RD⁻¹Rᵀ)⁻¹RD⁻¹: an r × r
+factorisation instead of an n × n one (n = 51-63).
+
+The candidate is then **verified** against the full problem: every working row holds
+(|A_W x − b_W| small), stationarity holds (‖Hx + g + A_Wᵀν‖ small, recomputed), no other
+bound or row is violated, and every inequality multiplier has the sign of its side (≥ 0 at
+an upper bound, ≤ 0 at a lower one).  These are the KKT conditions of the full QP, which for
+a strictly convex QP (H ≻ 0) characterise its unique optimum: an accepted candidate *is*
+the cold solver's answer up to tolerances.  Otherwise the working set is corrected (rows
+with a wrong-sign multiplier leave, violated ones enter: a primal-dual active-set step) at
+most ``max_corrections`` times, and then the full problem is solved cold by the inner
+solver, whose multipliers (or, without them, the rows found at their bounds) seed the next
+step.  ``ActiveSetWarmStart(inner, enabled=False)`` always solves cold.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.linalg import lapack
+
+from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
+
+_dpotrf, _dposv, _dtrtrs = lapack.dpotrf, lapack.dposv, lapack.dtrtrs
+
+
+class _WorkingSet:
+    """The working set of one problem, as indices into its stack [bounds; rows] (see
+    :meth:`~anchorwbc.qp.solver.QPProblem.stacked`): equality rows first, then the active
+    inequalities with their side (+1 upper, −1 lower)."""
+
+    __slots__ = ("index", "side", "sign", "limit")
+
+    def __init__(self, eq_index: np.ndarray, active: np.ndarray, side: np.ndarray,
+                 size: int) -> None:
+        self.index = np.concatenate([eq_index, active])
+        self.side = np.concatenate([np.ones(eq_index.shape[0]), side])
+        # the sign an inequality multiplier must have (0: equality rows, any sign)
+        self.sign = np.concatenate([np.zeros(eq_index.shape[0]), side])
+        # position of each entry's bound in the flattened (2, size) limits
+        self.limit = self.index + np.where(self.side > 0, size, 0)
+
+    def without(self, drop: np.ndarray, size: int) -> _WorkingSet:
+        """The set without the entries flagged in ``drop`` (never an equality row)."""
+        keep = ~drop | (self.sign == 0.0)
+        neq = int(np.count_nonzero(self.sign[keep] == 0.0))
+        return _WorkingSet(self.index[keep][:neq], self.index[keep][neq:],
+                           self.side[keep][neq:], size)
+
+    def same_as(self, other: _WorkingSet) -> bool:
+        return np.array_equal(self.index, other.index) and np.array_equal(self.side, other.side)
+
+
+class _InverseHessian:
+    """Applies H⁻¹ of a problem.
+
+    Structured H = D + RᵀR (D ≻ 0 diagonal): H⁻¹ = D⁻¹ − QᵀQ with Q = L_K⁻¹ R D⁻¹ and
+    L_K the Cholesky factor of K = I + R D⁻¹ Rᵀ (r × r, Woodbury).  Dense H = L Lᵀ: H⁻¹ =
+    L⁻ᵀL⁻¹."""
+
+    def __init__(self, p: QPProblem) -> None:
+        self.structured = p.structured and bool(p.h_diag.min() > 0.0)
+        g = p.g
+        if self.structured:
+            self.dinv = 1.0 / p.h_diag
+            r = p.h_rows
+            rd = r * self.dinv  # R D⁻¹ (r, n)
+            cap = rd @ r.T
+            cap.flat[:: cap.shape[0] + 1] += 1.0  # K = I + R D⁻¹ Rᵀ
+            lk, info = _dpotrf(cap, lower=1)
+            if info == 0:
+                self.q = _dtrtrs(lk, rd, lower=1)[0]
+                self.qg = self.q @ g
+        else:
+            self.chol, info = _dpotrf(p.hessian(), lower=1)
+            if info == 0:
+                self.w = _dtrtrs(self.chol, g, lower=1)[0]  # L⁻¹ g
+        self.ok = info == 0
+
+    def quad(self, a: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(A H⁻¹ Aᵀ, A H⁻¹ g)."""
+        if self.structured:
+            ad = a * self.dinv
+            qa = self.q @ a.T  # (r, k)
+            qat = qa.T
+            return ad @ a.T - qat @ qa, ad @ g - qat @ self.qg
+        y = self.y = _dtrtrs(self.chol, a.T, lower=1)[0]  # L⁻¹ Aᵀ
+        yt = y.T
+        return yt @ y, yt @ self.w
+
+    def solution(self, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """x = −H⁻¹ y for y = g + Aᵀν (after :meth:`quad` of the same A)."""
+        if self.structured:
+            return self.q.T @ (self.q @ y) - self.dinv * y
+        return _dtrtrs(self.chol, -(self.w + self.y @ nu), lower=1, trans=1)[0]
+
+
+class ActiveSetWarmStart:
+    """Wraps ``inner`` with the verified active-set warm start (see the module docstring).
+
+    Tolerances: a bound or row counts as violated beyond ``tol`` (absolute, in its own unit:
+    N, N m, m/s² …); working rows must hold to ``tol`` + ``residual_rtol`` |b|; an inequality
+    multiplier of the wrong sign beyond ``dual_rtol`` (1 + ‖ν‖∞) is wrong; stationarity
+    must hold to ``stationarity_rtol`` (1 + ‖g + Aᵀν‖∞)."""
+
+    def __init__(self, inner: QPSolver, enabled: bool = True, max_corrections: int = 2,
+                 tol: float = 1e-6, residual_rtol: float = 1e-8, dual_rtol: float = 1e-9,
+                 stationarity_rtol: float = 1e-9) -> None:
+        self.inner = inner
+        self.name = f"{inner.name}+active-set" if enabled else inner.name
+        self.enabled = enabled
+        self.max_corrections = max_corrections
+        self.tol, self.residual_rtol = tol, residual_rtol
+        self.dual_rtol, self.stationarity_rtol = dual_rtol, stationarity_rtol
+        self._sets: dict[int, _WorkingSet] = {}
+        # counters: solves accepted from the previous set, after corrections, and cold
+        self.warm_hits = 0
+        self.corrected = 0
+        self.cold_solves = 0
+
+    def reset(self) -> None:
+        self._sets.clear()
+
+    def solve(self, problem: QPProblem) -> QPResult:
+        if not self.enabled:
+            return self.inner.solve(problem)
+        t0 = time.perf_counter()
+        ws = self._sets.get(id(problem))
+        if ws is not None:
+            x = self._warm(problem, ws)
+            if x is not None:
+                return QPResult(x, True, "optimal (verified warm start)", _us(t0))
+        self.cold_solves += 1
+        result = self.inner.solve(problem)
+        if result.ok:
+            self._sets[id(problem)] = self._working_set_of(problem, result)
+        return QPResult(result.x, result.ok, result.status, _us(t0), result.iterations,
+                        result.duals)
+
+    # -- warm path ------------------------------------------------------------------------
+    def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        hinv = _InverseHessian(p)
+        if not hinv.ok:
+            return None
+        stack, limits = p.stacked()
+        flat = limits.reshape(-1)
+        size = stack.shape[0]
+        g = p.g
+        for k in range(self.max_corrections + 1):
+            b = flat[ws.limit]
+            if not np.isfinite(b).all():  # a bound that was active has become infinite
+                ws = ws.without(~np.isfinite(b), size)
+                b = flat[ws.limit]
+            a = stack[ws.index]
+            s, ahg = hinv.quad(a, g)
+            _, nu, info = _dposv(s, -b - ahg, lower=1)
+            if info != 0:
+                return None
+            y = g + a.T @ nu
+            x = hinv.solution(y, nu)
+            verdict = self._verify(p, stack, limits, x, y, b, nu, ws)
+            if verdict is None:
+                self._sets[id(p)] = ws
+                if k == 0:
+                    self.warm_hits += 1
+                else:
+                    self.corrected += 1
+                return x
+            if verdict.same_as(ws):
+                return None  # not accurate enough on this set: solve cold
+            ws = verdict
+        return None
+
+    def _verify(self, p: QPProblem, stack: np.ndarray, limits: np.ndarray, x: np.ndarray,
+                y: np.ndarray, b: np.ndarray, nu: np.ndarray,
+                ws: _WorkingSet) -> _WorkingSet | None:
+        """None when (x, ν) satisfies the KKT conditions of the full problem (within the
+        tolerances); otherwise the corrected working set (the same set when only the
+        accuracy failed)."""
+        z = stack @ x
+        tol = self.tol
+        lower, upper = limits
+        above = z - upper > tol
+        below = lower - z > tol
+        above[ws.index] = False
+        below[ws.index] = False
+        outside = above | below
+        wrong = ws.sign * nu < -self.dual_rtol * (1.0 + np.abs(nu).max())
+        res = np.abs(z[ws.index] - b) - self.residual_rtol * np.abs(b)
+        if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
+            stat = p.h_diag * x + p.h_rows.T @ (p.h_rows @ x) + y
+        else:
+            stat = p.H @ x + y
+        accurate = res.max() <= tol and np.abs(stat).max() <= self.stationarity_rtol * (
+            1.0 + np.abs(y).max())
+        if accurate and not (outside.any() or wrong.any()):
+            return None
+        size = stack.shape[0]
+        if not np.all(np.isfinite(x)):
+            return _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
+        neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
+        keep = ~wrong[neq:]
+        active = np.concatenate([ws.index[neq:][keep], np.flatnonzero(above),
+                                 np.flatnonzero(below)])
+        side = np.concatenate([ws.side[neq:][keep], np.ones(np.count_nonzero(above)),
+                               -np.ones(np.count_nonzero(below))])
+        order = np.argsort(active, kind="stable")
+        return _WorkingSet(ws.index[:neq], active[order], side[order], size)
+
+    # -- seeding from a cold solve --------------------------------------------------------
+    @staticmethod
+    def _equalities(p: QPProblem) -> np.ndarray:
+        return p.n + np.flatnonzero(p.equality)
+
+    def _working_set_of(self, p: QPProblem, result: QPResult) -> _WorkingSet:
+        """Active bounds and rows of a cold solution: from the multipliers when the solver
+        gives them, else the bounds and rows found at a finite limit."""
+        n = p.n
+        stack, (lower, upper) = p.stacked()
+        free = np.ones(stack.shape[0], bool)
+        free[n:][p.equality] = False
+        if result.duals is not None and result.duals.shape[0] == stack.shape[0]:
+            side = np.sign(result.duals)
+        else:
+            z, tol = stack @ result.x, self.tol
+            side = np.where(np.isfinite(upper) & (upper - z <= tol), 1.0,
+                            np.where(np.isfinite(lower) & (z - lower <= tol), -1.0, 0.0))
+        active = np.flatnonzero(free & (side != 0.0))
+        return _WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
+
+
+def _us(t0: float) -> float:
+    return (time.perf_counter() - t0) * 1e6
