@@ -88,6 +88,8 @@ class ControllerRun:
     fell: bool
     fall_reason: str | None
     states: list[RecordedState] = field(default_factory=list)
+    # the solver's warm-start counters over the whole run (warm-up included)
+    warm_start: dict[str, int] = field(default_factory=dict)
 
     @property
     def realtime_factor(self) -> float:
@@ -153,11 +155,14 @@ def run_controller(name: str, config: BenchConfig, record: bool = False,
                 fell = True
                 break
     samples = {key: val[:k] for key, val in buf.items()}
+    solver = controller.solver
+    warm = {key: int(getattr(solver, key)) for key in ("warm_hits", "corrected", "cold_solves")
+            if hasattr(solver, key)}
     samples["glue_us"] = samples["step_us"] - samples["model_us"] - samples["solve_us"]
     if progress is not None:
         progress(f"{name}: {k} steps measured" + (f" (fell: {reason})" if fell else ""))
     return ControllerRun(name, samples, k * dt_control, float(np.sum(samples["loop_us"])) * 1e-6,
-                         k, failures, fell, reason, states)
+                         k, failures, fell, reason, states, warm)
 
 
 def controller_summary(run: ControllerRun) -> dict:
@@ -173,6 +178,7 @@ def controller_summary(run: ControllerRun) -> dict:
     out["qp_failures"] = run.qp_failures
     out["fell"] = run.fell
     out["fall_reason"] = run.fall_reason
+    out["warm_start"] = run.warm_start
     return out
 
 
@@ -264,6 +270,15 @@ def percentile_row(label: str, p: dict[str, float], width: int = 24) -> str:
 
 
 
+def _warm_start_line(counts: dict[str, int]) -> list[str]:
+    total = sum(counts.values())
+    if not total:
+        return []
+    return [f"  QP solves: {counts.get('warm_hits', 0)} from the previous active set, "
+            f"{counts.get('corrected', 0)} after corrections, {counts.get('cold_solves', 0)} "
+            f"cold ({100.0 * counts.get('cold_solves', 0) / total:.1f} %)"]
+
+
 def format_report(result: dict) -> str:
     """Human-readable tables of :func:`run_bench`'s result."""
     m, cfg = result["machine"], result["config"]
@@ -296,7 +311,8 @@ def format_report(result: dict) -> str:
                   percentile_row("Python glue", c["glue_us"]),
                   f"  glue = step - model - solve: {c['glue_us']['median']:.1f} µs median, "
                   f"{100.0 * c['glue_fraction']:.0f} % of the step median",
-                  f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}"]
+                  f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}",
+                  *_warm_start_line(c.get("warm_start", {}))]
     peer = result.get("peer", {}).get("tsid")
     if peer is not None:
         from anchorwbc.peers.tsid_peer import format_comparison  # noqa: PLC0415

@@ -73,7 +73,7 @@ def test_precision_formula():
 
 
 def test_controller_logs_the_certificates_of_its_state(desc, model):
-    """The controller's inline V, H, supply and p_int equal the certificates module's."""
+    """The controller's inline V, H, supply, p_int and OT equal the certificates module's."""
     from anchorwbc.controllers import ControlReference, ProposedController
     from anchorwbc.world import World
 
@@ -96,3 +96,7 @@ def test_controller_logs_the_certificates_of_its_state(desc, model):
         cert.supply_rate(v, e, log["u2"], model.J, kd, KAPPA), rel=1e-9)
     assert log["p_int"] == pytest.approx(log["p_null"] - v @ (kd * v), rel=1e-12)
     assert log["interface_residual"] < 1e-6
+    jbar = np.linalg.solve(model.M, model.J.T) * model.mass
+    ot = cert.other_terms(v, e, log["u2"], model.J, jbar, model.bias - model.tau_g, kd, KAPPA,
+                          ctrl.alpha, model.mass)
+    assert log["ot"] == pytest.approx(ot, rel=1e-9)

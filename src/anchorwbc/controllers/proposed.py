@@ -128,25 +128,23 @@ class ProposedController(WholeBodyController):
         v, mass, alpha, jac = model.v, model.mass, self.alpha, model.J
         vmv = float(v @ (model.M @ v))
         jv = jac @ v
-        ee = float(e @ e)
-        jve = float(jv @ e)
+        ee, jve, ue, jvu = float(e @ e), float(jv @ e), float(u2 @ e), float(jv @ u2)
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
         du = model.M @ x[lay.qdd] + ctx.passive - ctx.uv_a - ctx.uv_B @ u2
         p_null = float(v @ du)
         kdv = self.kd * v
-        jkdv = jac @ kdv
-        jbar_t = ctx.jbar_t
+        jkdv_u = float(jac @ kdv @ u2)
         if self._full:
-            residual = du - nullspace_projector_t(jac, jbar_t) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(jac, ctx.jbar_t) @ x[lay.tau0]
         else:
-            residual = jbar_t @ du
-        # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms:
-        # z1 = −2u2 + αm Jv + α J̄ᵀK_D(Jᵀu2 − v) − α J̄ᵀ C v + 2α²κm Jv,
-        # z2 = J K_D v / κ − αm Jv
-        z1 = (-2.0 * u2 + (alpha * mass * (1.0 + 2.0 * alpha * kc)) * jv + alpha * (
-            self._jb_b @ u2 - jbar_t @ (kdv + model.bias - model.tau_g)))
-        z2 = jkdv / kc - (alpha * mass) * jv
+            residual = ctx.jbar_t @ du
+        # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms: z1ᵀe + z2ᵀu2 with
+        # z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv
+        cv = model.bias - model.tau_g  # C v
+        ot = (-2.0 * ue + alpha * mass * (1.0 + 2.0 * alpha * kc) * jve
+              + alpha * float(e @ (self._jb_b @ u2) - (kdv + cv) @ (self._jbar @ e))
+              + jkdv_u / kc - alpha * mass * jvu)
         return {
             "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
@@ -155,7 +153,7 @@ class ProposedController(WholeBodyController):
             "output_error": float(np.sqrt(ee)),
             "p_null": p_null,
             "p_int": p_null - float(v @ kdv),
-            "supply": float((jkdv - 2.0 * kc * e) @ u2),
-            "ot": float(z1 @ e + z2 @ u2),
+            "supply": jkdv_u - 2.0 * kc * ue,
+            "ot": ot,
             "interface_residual": float(np.abs(residual).max()),
         }
