@@ -21,9 +21,9 @@ rates [rad/s]):
 * ``A_ang`` (3, nv) — the angular rows of the centroidal momentum matrix: the angular
   momentum about the CoM in world coordinates is ``A_ang @ v`` [kg m^2/s].
 
-``A_ang`` follows from the base rows of M: ``M[0:3] v`` is the linear momentum p (world) and
-``M[3:6] v`` the angular momentum about the base origin o in base coordinates, so
-k_G = R M[3:6] v − (com − o) × p.
+``J`` and ``A_ang`` follow from the base rows of M: ``M[0:3] v`` is the linear momentum
+p = m J v (world), so J = M[0:3] / m, and ``M[3:6] v`` is the angular momentum about the base
+origin o in base coordinates, so k_G = R M[3:6] v − (com − o) × p.
 """
 
 from __future__ import annotations
@@ -60,9 +60,28 @@ def skew_row(points: np.ndarray) -> np.ndarray:
     return out.reshape(3, 3 * k)
 
 
+def _angular_map_selection() -> np.ndarray:
+    """Constant S (18, 12) with vec([−skew(r) | R]) = S [r; vec(R)] (row-major vec, (3, 6)).
+
+    Every row of S has at most one entry ±1, so the product is exact.
+    """
+    sel = np.zeros((3, 6, 12))
+    for (i, j), (k, sign) in {(0, 1): (2, 1.0), (0, 2): (1, -1.0), (1, 0): (2, -1.0),
+                              (1, 2): (0, 1.0), (2, 0): (1, 1.0), (2, 1): (0, -1.0)}.items():
+        sel[i, j, k] = sign
+    for i in range(3):
+        for j in range(3):
+            sel[i, 3 + j, 3 + 3 * i + j] = 1.0
+    return sel.reshape(18, 12)
+
+
 @dataclass
 class FrameTerms:
-    """Kinematic terms of one frame, all in world coordinates (arrays updated in place)."""
+    """Kinematic terms of one frame, all in world coordinates (arrays updated in place).
+
+    In :class:`NominalModel`, ``pos``/``rot`` are views of its ``MjData`` (site or body pose)
+    and ``jac``/``jdot_v``/``vel`` views of stacked buffers: treat them as read-only.
+    """
 
     pos: np.ndarray  # (3,) m
     rot: np.ndarray  # (3, 3)
@@ -76,14 +95,25 @@ class FrameTerms:
 
 
 class NominalModel:
-    """Rigid-body quantities of the controller's nominal robot model (see module docstring)."""
+    """Rigid-body quantities of the controller's nominal robot model (see module docstring).
+
+    For speed, several outputs are views that :meth:`update` refreshes in place: ``com``,
+    ``bias`` and every frame's ``pos``/``rot`` are views of the model's own ``MjData``; the
+    frames' ``jac``/``jdot_v``/``vel`` are row blocks of stacked buffers.  Copies and pickles
+    rebuild these links (:meth:`__setstate__`).
+    """
 
     def __init__(self, desc: RobotDescription) -> None:
+        model = build_model(desc, world=False)
+        model.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
+        self._setup(desc, model)
+
+    def _setup(self, desc: RobotDescription, model: mujoco.MjModel) -> None:
+        """Allocate the data, outputs and the views the update writes through."""
         self.desc = desc
-        self.model = build_model(desc, world=False)
-        self.model.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
-        self.data = mujoco.MjData(self.model)
-        m = self.model
+        self.model = model
+        self.data = d = mujoco.MjData(model)
+        m = model
         self.nq, self.nv, self.nu = m.nq, m.nv, m.nu
         self.mass = float(np.sum(m.body_mass))
         self.root = m.body(desc.root).id
@@ -93,52 +123,106 @@ class NominalModel:
         self.joint_dofs = joint_dof_indices(m, desc)
         if not np.array_equal(self.joint_dofs, np.arange(6, self.nv)):
             raise ValueError("joint dofs are expected right after the 6 base dofs")
+        root_joint = m.body_jntadr[self.root]
+        if (m.body_jntnum[self.root] != 1 or m.jnt_type[root_joint] != mujoco.mjtJoint.mjJNT_FREE
+                or m.jnt_dofadr[root_joint] != 0 or np.any(m.dof_armature[0:3])):
+            # J = M[0:3] / m (module docstring) needs world-frame base translations, no armature
+            raise ValueError("the root is expected to have a free joint without armature")
         self.damping_diag = m.dof_damping.copy()
         self.tau_max = desc.joint_array("effort")
         self.q_nominal = nominal_qpos(m, desc)
-        # outputs (preallocated)
         nv = self.nv
         self.M = np.zeros((nv, nv))
-        self.J = np.zeros((3, nv))
-        self.A_ang = np.zeros((3, nv))
-        self._jdot = np.zeros((6, nv))
-        self.feet: dict[str, FrameTerms] = {s: FrameTerms.empty(nv) for s in SIDES}
-        self.torso: FrameTerms = FrameTerms.empty(nv)
-        self._frames = [(self.feet[s], self.sole_bodies[s], "site", self.sole_sites[s])
-                        for s in SIDES] + [(self.torso, self.torso_body, "body", self.torso_body)]
         self.q = np.zeros(self.nq)
         self.v = np.zeros(nv)
+        # Frames (left sole, right sole, torso): their pose is read in place from MjData
+        # (the sole sites' and the torso body's xpos/xmat); their Jacobians J_i (6, nv) and
+        # J̇_i are the row blocks of one stacked (12 n, nv) matrix [J_1; …; J_n; J̇_1; …; J̇_n]
+        # so that all J_i v and J̇_i v come from a single matrix-vector product.
+        # poses: (pos, xmat, body, Jacobian function at the frame origin, its object id)
+        poses = [(d.site_xpos[site], d.site_xmat[site], self.sole_bodies[s], mujoco.mj_jacSite,
+                  site) for s, site in self.sole_sites.items()]
+        poses.append((d.xpos[self.torso_body], d.xmat[self.torso_body], self.torso_body,
+                      mujoco.mj_jacBody, self.torso_body))
+        n = len(poses)
+        self._kin = np.zeros((12 * n, nv))
+        self._kin_v = np.zeros(12 * n)
+        frames, args = [], []
+        for i, (pos, xmat, body, jac_fn, obj) in enumerate(poses):
+            jac, jdot = self._kin[6 * i:6 * i + 6], self._kin[6 * (n + i):6 * (n + i) + 6]
+            frames.append(FrameTerms(pos, xmat.reshape(3, 3), jac,
+                                     self._kin_v[6 * (n + i):6 * (n + i) + 6],
+                                     self._kin_v[6 * i:6 * i + 6]))
+            args.append((jac_fn, obj, jac[0:3], jac[3:6], jdot[0:3], jdot[3:6], pos, body))
+        self._frame_args = tuple(args)
+        self.feet: dict[str, FrameTerms] = dict(zip(SIDES, frames[:-1], strict=True))
+        self.torso: FrameTerms = frames[-1]
+        # J and A_ang are the row blocks of [J; A_ang] = C M[0:6] (6, nv) with the (6, 6) map
+        # C = [[I/m, 0], [−skew(r), R]], r = com − o (module docstring).  C's lower rows are
+        # filled by one product with a constant 0/±1 selection matrix S:
+        # vec([−skew(r) | R]) = S [r; vec(R)].
+        self._centroidal = np.zeros((6, nv))
+        self.J, self.A_ang = self._centroidal[0:3], self._centroidal[3:6]
+        self._cmap = np.zeros((6, 6))
+        self._cmap[0:3, 0:3] = np.eye(3) / self.mass
+        self._cmap_lower = self._cmap[3:6].reshape(18)
+        self._cmap_select = _angular_map_selection()
+        self._r_rot = np.zeros(12)  # [r; vec(R)]
+        self._r, self._rot = self._r_rot[0:3], self._r_rot[3:12]
+        self._M_base = self.M[0:6]
+        # views of MjData inputs and outputs used by update()
+        self._qpos, self._qvel, self._qfrc_bias = d.qpos, d.qvel, d.qfrc_bias
+        self._com = d.subtree_com[self.root]
+        self._root_pos, self._root_xmat = d.xpos[self.root], d.xmat[self.root]
+
+    def __getstate__(self) -> dict:
+        """Pickle/copy state: the views into ``MjData`` and the stacked buffers would not
+        survive a copy, so only what rebuilds them is kept."""
+        return {"desc": self.desc, "model": self.model, "q": self.q, "v": self.v}
+
+    def __setstate__(self, state: dict) -> None:
+        """Rebuild (views included) from the model; recompute the outputs if ever updated."""
+        self._setup(state["desc"], state["model"])
+        if np.any(state["q"]):
+            self.update(state["q"], state["v"])
 
     # -- update -------------------------------------------------------------------------
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Recompute every quantity at the state (q, v)."""
-        m, d = self.model, self.data
-        self.q[:] = q
-        self.v[:] = v
-        d.qpos[:] = q
-        d.qvel[:] = v
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)
-        mujoco.mj_fullM(m, d, self.M)
-        mujoco.mj_jacSubtreeCom(m, d, self.J, self.root)
-        for frame, body, kind, idx in self._frames:
-            if kind == "site":
-                self._frame_terms(frame, body, d.site_xpos[idx], d.site_xmat[idx])
-            else:
-                self._frame_terms(frame, body, d.xpos[idx], d.xmat[idx])
-        rot = d.xmat[self.root].reshape(3, 3)
-        r = self.com - d.xpos[self.root]
-        self.A_ang[:] = rot @ self.M[3:6] - skew(r) @ self.M[0:3]
+        """Recompute every quantity at the state (q, v).
 
-    def _frame_terms(self, frame: FrameTerms, body: int, pos: np.ndarray,
-                     xmat: np.ndarray) -> None:
+        Runs only the MuJoCo stages the outputs need.  They are the ones ``mj_fwdPosition``
+        + ``mj_fwdVelocity`` would run for them (with the same results); those also do camera/
+        light, tendon, collision, constraint, actuator and passive-force work, unused here.
+
+        * ``mj_kinematics`` — body and site poses (xpos, xmat, site_xpos, site_xmat, xipos),
+        * ``mj_comPos`` — subtree CoMs, body inertias cinert and dof motion axes cdof,
+        * ``mj_makeM`` + ``mj_factorM`` — M(q) by the composite-rigid-body algorithm and its
+          sparse L^T D L factor (for :meth:`solve_M`),
+        * ``mj_comVel`` — body velocities cvel and cdof_dot (used by ``mj_jacDot``, ``mj_rne``),
+        * ``mj_rne(flg_acc=0)`` — qfrc_bias = C(q, v) v + τ_g by recursive Newton-Euler.
+        """
         m, d = self.model, self.data
-        frame.pos[:] = pos
-        frame.rot[:] = xmat.reshape(3, 3)
-        mujoco.mj_jac(m, d, frame.jac[0:3], frame.jac[3:6], frame.pos, body)
-        mujoco.mj_jacDot(m, d, self._jdot[0:3], self._jdot[3:6], frame.pos, body)
-        np.dot(self._jdot, self.v, out=frame.jdot_v)
-        np.dot(frame.jac, self.v, out=frame.vel)
+        copyto, dot = np.copyto, np.dot
+        copyto(self.q, q)
+        copyto(self.v, v)
+        copyto(self._qpos, q)
+        copyto(self._qvel, v)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_makeM(m, d)
+        mujoco.mj_factorM(m, d)
+        mujoco.mj_comVel(m, d)
+        mujoco.mj_rne(m, d, 0, self._qfrc_bias)
+        mujoco.mj_fullM(m, d, self.M)
+        jac_dot = mujoco.mj_jacDot
+        for jac, obj, jacp, jacr, jdotp, jdotr, point, body in self._frame_args:
+            jac(m, d, jacp, jacr, obj)  # mj_jacSite / mj_jacBody: mj_jac at the frame origin
+            jac_dot(m, d, jdotp, jdotr, point, body)
+        dot(self._kin, self.v, out=self._kin_v)  # every frame's J v and J̇ v
+        np.subtract(self._com, self._root_pos, out=self._r)
+        copyto(self._rot, self._root_xmat)
+        dot(self._cmap_select, self._r_rot, out=self._cmap_lower)
+        dot(self._cmap, self._M_base, out=self._centroidal)  # [J; A_ang]
 
     # -- contact points -----------------------------------------------------------------
     def corner_positions(self, side: str) -> np.ndarray:

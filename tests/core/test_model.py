@@ -111,3 +111,99 @@ def test_corner_jacobians_and_jdot_by_finite_differences(model):
     jc1 = model.corner_jacobians("left")
     acc_fd = (jc1 - jc) @ v / h
     np.testing.assert_allclose(acc, acc_fd, atol=1e-3 * max(1.0, np.abs(acc_fd).max()))
+
+
+def _reference_terms(model, q, v):
+    """The outputs recomputed on a fresh MjData by MuJoCo's full position/velocity passes."""
+    m = model.model
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_fwdPosition(m, d)
+    mujoco.mj_fwdVelocity(m, d)
+    ref = {"M": np.zeros((m.nv, m.nv)), "J": np.zeros((3, m.nv)), "bias": d.qfrc_bias.copy(),
+           "com": d.subtree_com[model.root].copy()}
+    mujoco.mj_fullM(m, d, ref["M"])
+    mujoco.mj_jacSubtreeCom(m, d, ref["J"], model.root)
+    frames = {s: (d.site_xpos[model.sole_sites[s]], d.site_xmat[model.sole_sites[s]],
+                  model.sole_bodies[s]) for s in model.feet}
+    frames["torso"] = (d.xpos[model.torso_body], d.xmat[model.torso_body], model.torso_body)
+    for name, (pos, xmat, body) in frames.items():
+        jac, jdot = np.zeros((6, m.nv)), np.zeros((6, m.nv))
+        mujoco.mj_jac(m, d, jac[0:3], jac[3:6], pos, body)
+        mujoco.mj_jacDot(m, d, jdot[0:3], jdot[3:6], pos, body)
+        ref[name] = {"pos": pos.copy(), "rot": xmat.reshape(3, 3).copy(), "jac": jac,
+                     "jdot_v": jdot @ v, "vel": jac @ v}
+    rot, o = d.xmat[model.root].reshape(3, 3), d.xpos[model.root]
+    r = ref["com"] - o
+    ref["A_ang"] = rot @ ref["M"][3:6] - np.cross(r, ref["M"][0:3].T).T
+    mujoco.mj_solveM(m, d, x := np.zeros((1, m.nv)), np.ones((1, m.nv)))
+    ref["minv_1"] = x[0]
+    return ref
+
+
+def test_update_matches_full_forward_pass(model):
+    """update() runs only some MuJoCo stages; its outputs equal the full passes' ones."""
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        q, v = random_state(model, rng, scale=1.0)
+        model.update(q, v)
+        ref = _reference_terms(model, q, v)
+        for key in ("M", "bias", "com"):
+            np.testing.assert_array_equal(getattr(model, key), ref[key], err_msg=key)
+        np.testing.assert_array_equal(model.solve_M(np.ones(model.nv)), ref["minv_1"])
+        np.testing.assert_allclose(model.J, ref["J"], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(model.A_ang, ref["A_ang"], rtol=0, atol=1e-12)
+        for name in (*model.feet, "torso"):
+            frame = model.torso if name == "torso" else model.feet[name]
+            for key in ("pos", "rot", "jac"):
+                np.testing.assert_array_equal(getattr(frame, key), ref[name][key],
+                                              err_msg=f"{name}.{key}")
+            for key in ("jdot_v", "vel"):
+                np.testing.assert_allclose(getattr(frame, key), ref[name][key], rtol=0,
+                                           atol=1e-12, err_msg=f"{name}.{key}")
+
+
+def test_outputs_are_updated_in_place(model):
+    """References taken before update() see the new values (callers hold on to them)."""
+    rng = np.random.default_rng(10)
+    model.update(*random_state(model, rng))
+    held = {"M": model.M, "J": model.J, "A_ang": model.A_ang, "q": model.q, "v": model.v,
+            **{f"{s}.{k}": getattr(model.feet[s], k) for s in model.feet
+               for k in ("pos", "rot", "jac", "jdot_v", "vel")},
+            **{f"torso.{k}": getattr(model.torso, k) for k in ("pos", "rot", "jac", "jdot_v",
+                                                              "vel")}}
+    before = {k: a.copy() for k, a in held.items()}
+    q, v = random_state(model, rng)
+    model.update(q, v)
+    current = {"M": model.M, "J": model.J, "A_ang": model.A_ang, "q": model.q, "v": model.v,
+               **{f"{s}.{k}": getattr(model.feet[s], k) for s in model.feet
+                  for k in ("pos", "rot", "jac", "jdot_v", "vel")},
+               **{f"torso.{k}": getattr(model.torso, k) for k in ("pos", "rot", "jac",
+                                                                 "jdot_v", "vel")}}
+    for k, a in held.items():
+        assert a is current[k], k
+        assert not np.array_equal(a, before[k]), k
+
+
+def test_copies_and_pickles_keep_outputs_linked(model):
+    """A copy owns its MjData; its (view) outputs still follow its own update()."""
+    import copy
+    import pickle
+
+    rng = np.random.default_rng(11)
+    q, v = random_state(model, rng)
+    model.update(q, v)
+    for make_clone in (copy.deepcopy, lambda x: pickle.loads(pickle.dumps(x))):
+        clone = make_clone(model)
+        assert clone.data is not model.data
+        np.testing.assert_array_equal(clone.A_ang, model.A_ang)
+        np.testing.assert_array_equal(clone.feet["left"].jdot_v, model.feet["left"].jdot_v)
+        q1, v1 = random_state(model, rng)
+        clone.update(q1, v1)
+        model.update(q1, v1)
+        for s in model.feet:
+            for k in ("pos", "rot", "jac", "jdot_v", "vel"):
+                np.testing.assert_array_equal(getattr(clone.feet[s], k),
+                                              getattr(model.feet[s], k))
+        np.testing.assert_array_equal(clone.J, model.J)
+        np.testing.assert_array_equal(clone.bias, model.bias)
