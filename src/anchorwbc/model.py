@@ -15,8 +15,10 @@ rates [rad/s]):
 * ``mass`` — the total mass m [kg],
 * per foot: the sole frame's position [m], rotation, 6-D Jacobian (linear rows at the sole
   point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2]; the four
-  contact corners' point Jacobians J_c and J̇_c v (:meth:`NominalModel.corner_jacobians`,
-  :meth:`NominalModel.corner_jdot_v`),
+  contact corners' world-frame offsets from the sole point (``corner_offsets[side]``,
+  (4, 3) [m]) and stacked point Jacobians (``contact_jac[side]``, (12, nv): ṗ_cj = J_cj v,
+  so ``contact_jac[side].T`` maps the corner forces to generalized forces), and the
+  corners' J̇_c v (:meth:`NominalModel.corner_jdot_v`),
 * the torso body's rotation, angular-velocity Jacobian and J̇ v,
 * ``A_ang`` (3, nv) — the angular rows of the centroidal momentum matrix: the angular
   momentum about the CoM in world coordinates is ``A_ang @ v`` [kg m^2/s].
@@ -28,6 +30,7 @@ origin o in base coordinates, so k_G = R M[3:6] v − (com − o) × p.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -44,20 +47,22 @@ def skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
-def _skews(points: np.ndarray) -> np.ndarray:
-    """(k, 3, 3) cross-product matrices of points (k, 3)."""
-    return skew_row(points).reshape(3, -1, 3).transpose(1, 0, 2)
-
-
 def skew_row(points: np.ndarray) -> np.ndarray:
     """[skew(p_1) … skew(p_k)] as one (3, 3k) matrix for points (k, 3), vectorised."""
     k = points.shape[0]
-    out = np.zeros((3, k, 3))
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    out[0, :, 1], out[0, :, 2] = -z, y
-    out[1, :, 0], out[1, :, 2] = z, -x
-    out[2, :, 0], out[2, :, 1] = -y, x
-    return out.reshape(3, 3 * k)
+    return (_skew_map(k) @ points.reshape(-1)).reshape(3, 3 * k)
+
+
+@functools.cache
+def _skew_map(k: int) -> np.ndarray:
+    """Constant E (9k, 3k) with vec(skew_row(P)) = E vec(P) (row-major vecs): each row of E
+    has at most one entry ±1, so the product is exact."""
+    e = np.zeros((3, k, 3, k, 3))
+    for j in range(k):
+        for row, col, comp, sign in ((0, 1, 2, -1.0), (0, 2, 1, 1.0), (1, 0, 2, 1.0),
+                                     (1, 2, 0, -1.0), (2, 0, 1, -1.0), (2, 1, 0, 1.0)):
+            e[row, j, col, j, comp] = sign
+    return e.reshape(9 * k, 3 * k)
 
 
 def _angular_map_selection() -> np.ndarray:
@@ -163,6 +168,10 @@ class NominalModel:
         # vec([−skew(r) | R]) = S [r; vec(R)].
         self._centroidal = np.zeros((6, nv))
         self.J, self.A_ang = self._centroidal[0:3], self._centroidal[3:6]
+        self._momenta = np.zeros(6)  # [J v; A_ang v]: CoM velocity, centroidal ang. momentum
+        self._tau_g = np.zeros(nv)
+        self._damping = np.zeros(nv)
+        self._setup_contacts(nv)
         self._cmap = np.zeros((6, 6))
         self._cmap[0:3, 0:3] = np.eye(3) / self.mass
         self._cmap_lower = self._cmap[3:6].reshape(18)
@@ -174,6 +183,37 @@ class NominalModel:
         self._qpos, self._qvel, self._qfrc_bias = d.qpos, d.qvel, d.qfrc_bias
         self._com = d.subtree_com[self.root]
         self._root_pos, self._root_xmat = d.xpos[self.root], d.xmat[self.root]
+
+    def _setup_contacts(self, nv: int) -> None:
+        """Buffers of the soles' contact corners.
+
+        Per foot: the corners' world-frame offsets o_j from the sole point (4, 3) and their
+        stacked point Jacobians [J_c1; …; J_c4] (12, nv) with J_cj = J_p − skew(o_j) J_r =
+        [I, −skew(o_j)] J_sole.  For all feet at once this is one product of the
+        block-diagonal map of the rows [I, −skew(o_j)] (12 per foot, 6 columns per foot)
+        with the stacked sole Jacobians; its −skew entries are written by one scatter."""
+        nf = len(SIDES)
+        self._corners_local = [(np.asarray(self.desc.feet[s].corners, dtype=float),
+                                self.feet[s].rot) for s in SIDES]
+        self._offsets = np.zeros((4 * nf, 3))
+        self.corner_offsets = {s: self._offsets[4 * k:4 * k + 4] for k, s in enumerate(SIDES)}
+        self._corner_map = np.zeros((12 * nf, 6 * nf))
+        idx, src, sign = [], [], []
+        for k in range(nf):
+            for j in range(4):
+                r0, c0, corner = 12 * k + 3 * j, 6 * k, 4 * k + j
+                self._corner_map[r0:r0 + 3, c0:c0 + 3] = np.eye(3)
+                # −skew(o) = [[0, o_z, −o_y], [−o_z, 0, o_x], [o_y, −o_x, 0]]
+                for row, col, comp, sgn in ((0, 1, 2, 1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0),
+                                            (1, 2, 0, 1.0), (2, 0, 1, 1.0), (2, 1, 0, -1.0)):
+                    idx.append((r0 + row) * 6 * nf + c0 + 3 + col)
+                    src.append(3 * corner + comp)
+                    sign.append(sgn)
+        self._cm_idx, self._cm_src = np.array(idx), np.array(src)
+        self._cm_sign = np.array(sign)
+        self._corner_jac = np.zeros((12 * nf, nv))
+        self.contact_jac = {s: self._corner_jac[12 * k:12 * k + 12] for k, s in enumerate(SIDES)}
+        self._sole_jacs = self._kin[0:6 * nf]  # the feet are the first frames
 
     def __getstate__(self) -> dict:
         """Pickle/copy state: the views into ``MjData`` and the stacked buffers would not
@@ -223,6 +263,14 @@ class NominalModel:
         copyto(self._rot, self._root_xmat)
         dot(self._cmap_select, self._r_rot, out=self._cmap_lower)
         dot(self._cmap, self._M_base, out=self._centroidal)  # [J; A_ang]
+        dot(self._centroidal, self.v, out=self._momenta)
+        np.multiply(self.J[2], self.mass * GRAVITY, out=self._tau_g)
+        np.multiply(self.damping_diag, self.v, out=self._damping)
+        for k, (corners, rot) in enumerate(self._corners_local):
+            dot(corners, rot.T, out=self._offsets[4 * k:4 * k + 4])
+        self._corner_map.flat[self._cm_idx] = self._cm_sign * self._offsets.reshape(-1)[
+            self._cm_src]
+        dot(self._corner_map, self._sole_jacs, out=self._corner_jac)
 
     # -- contact points -----------------------------------------------------------------
     def corner_positions(self, side: str) -> np.ndarray:
@@ -231,11 +279,9 @@ class NominalModel:
         return foot.pos + self.desc.feet[side].corners @ foot.rot.T
 
     def corner_jacobians(self, side: str) -> np.ndarray:
-        """(4, 3, nv) point Jacobians J_cj of the sole's corners: ṗ_cj = J_cj v."""
-        foot = self.feet[side]
-        offsets = self.corner_positions(side) - foot.pos
-        jp, jr = foot.jac[0:3], foot.jac[3:6]
-        return jp[None] - np.einsum("kij,jn->kin", _skews(offsets), jr)
+        """(4, 3, nv) point Jacobians J_cj of the sole's corners: ṗ_cj = J_cj v (a copy of
+        ``contact_jac[side]``, the (12, nv) stack updated in place)."""
+        return self.contact_jac[side].reshape(4, 3, self.nv).copy()
 
     def corner_jdot_v(self, side: str) -> np.ndarray:
         """(4, 3) J̇_cj v [m/s²] of the corners: J̇_p v + α_v × r + ω × (ω × r)."""
@@ -253,12 +299,12 @@ class NominalModel:
     @property
     def damping(self) -> np.ndarray:
         """Viscous joint friction D v [N m] (opposes motion: the force on the robot is -D v)."""
-        return self.damping_diag * self.v
+        return self._damping
 
     @property
     def tau_g(self) -> np.ndarray:
         """Gravity term τ_g = ∂(m g z_com)/∂q in velocity coordinates: m g J[2]^T."""
-        return self.mass * GRAVITY * self.J[2]
+        return self._tau_g
 
     @property
     def com(self) -> np.ndarray:
@@ -267,12 +313,13 @@ class NominalModel:
 
     @property
     def com_vel(self) -> np.ndarray:
-        return self.J @ self.v
+        """CoM velocity J v [m/s]."""
+        return self._momenta[0:3]
 
     @property
     def angular_momentum(self) -> np.ndarray:
         """Centroidal angular momentum k_G [kg m^2/s] in world coordinates."""
-        return self.A_ang @ self.v
+        return self._momenta[3:6]
 
     def solve_M(self, x: np.ndarray) -> np.ndarray:
         """M^{-1} x for a (nv,) vector or an (nv, k) matrix, by MuJoCo's sparse factor."""

@@ -6,10 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from anchorwbc.model import NominalModel, skew_row
+from anchorwbc.model import NominalModel
 from anchorwbc.qp.layout import VariableLayout
-
-_FORCE_SUM = np.tile(np.eye(3), (1, 4))  # (3, 12): sum of four corner forces
 
 
 @dataclass
@@ -39,10 +37,7 @@ class StepReferences:
 
 @dataclass(slots=True)
 class QPContext:
-    """Model terms, interface terms and references shared by all tasks and constraints.
-
-    Per-foot contact terms (corner offsets, grasp map, Σ J_cjᵀ) are computed on first use
-    in a step and shared by the blocks that need them."""
+    """Model terms, interface terms and references shared by all tasks and constraints."""
 
     model: NominalModel
     layout: VariableLayout
@@ -54,35 +49,19 @@ class QPContext:
     jbar_t: np.ndarray | None = None
     jbar_uv_B: np.ndarray | None = None  # J̄^T uv_B (3, 3): the reduced (18)'s u2 block
     passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)
-    _feet: dict = field(default_factory=dict)  # side -> (offsets, grasp, Σ J_cᵀ)
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.passive is None:
             self.passive = self.model.bias + self.model.damping
 
-    def _contact(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        terms = self._feet.get(side)
-        if terms is None:
-            foot = self.model.feet[side]
-            offsets = self.model.desc.feet[side].corners @ foot.rot.T
-            grasp = np.empty((6, 12))
-            grasp[0:3] = _FORCE_SUM
-            grasp[3:6] = skew_row(offsets)
-            terms = self._feet[side] = (offsets, grasp, foot.jac.T @ grasp)
-        return terms
-
-    def grasp(self, side: str) -> np.ndarray:
-        """G (6, 12): corner forces of a sole -> wrench (force, moment about the sole point)."""
-        return self._contact(side)[1]
-
     def corner_offsets(self, side: str) -> np.ndarray:
         """(4, 3) world-frame offsets [m] of the sole's corners from the sole point."""
-        return self._contact(side)[0]
+        return self.model.corner_offsets[side]
 
     def contact_jacobian_t(self, side: str) -> np.ndarray:
-        """Σ_j J_cj^T over the sole's corners, as an (nv, 12) map from its corner forces."""
-        return self._contact(side)[2]
+        """[J_c1ᵀ … J_c4ᵀ] (nv, 12): the sole's corner forces -> generalized forces."""
+        return self.model.contact_jac[side].T
 
     def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.

@@ -25,6 +25,7 @@ class AngularMomentumTask:
         lay, model = ctx.layout, ctx.model
         if not lay.stance:
             return None
-        arms = np.concatenate([ctx.corner_offsets(side) + (model.feet[side].pos - model.com)
+        com = model.com
+        arms = np.concatenate([ctx.corner_offsets(side) + (model.feet[side].pos - com)
                                for side in lay.stance])
         return lay.f, skew_row(arms), -self.gain * model.angular_momentum
