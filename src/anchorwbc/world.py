@@ -86,6 +86,14 @@ class World:
         self._perturb_masses(self.config.link_masses)
         self._push_bodies = {p.body: self.model.body(p.body).id for p in self.config.pushes}
         self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
+        # (side, geom id) pairs for the per-step contact scan
+        self._sole_items = tuple(self._sole_geom.items())
+        # friction cone type of the model (fixed after construction): with elliptic cones
+        # a contact's normal force is its first efc_force row (mj_contactForce copies it),
+        # pyramidal ones need mj_contactForce's decoding
+        self._elliptic = self.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        # views of MjData's fixed buffers (state() copies them each control step)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
         self._root = self.model.body(desc.root).id
         self._torso = self.model.body(desc.torso).id
@@ -121,21 +129,44 @@ class World:
 
     def state(self) -> RobotState:
         """The controller's read-out: (q, v) and the feet's contact state."""
-        return RobotState(self.time, self.data.qpos.copy(), self.data.qvel.copy(),
+        return RobotState(float(self.data.time), self._qpos.copy(), self._qvel.copy(),
                           self.foot_contacts())
 
     def foot_contacts(self) -> dict[str, FootContact]:
-        """Number of contact points and summed normal force [N] of each sole on the ground."""
-        ncon = self.data.ncon
-        geoms = self.data.contact.geom[:ncon] if ncon else np.zeros((0, 2), dtype=int)
+        """Number of contact points and summed normal force [N] of each sole on the ground.
+
+        The active contacts' geom pairs and constraint addresses are read once as lists
+        (a handful of contacts); each foot's normal forces are summed in contact order, the
+        values and order of :func:`mujoco.mj_contactForce` contact by contact."""
+        if not self._elliptic:
+            return self._foot_contacts_decoded()
+        data = self.data
+        contact = data.contact  # the ncon active contacts
+        pairs = contact.geom.tolist()
+        addresses = contact.efc_address.tolist()  # -1: not in the constraint set
+        efc_force = data.efc_force  # elliptic cones: the normal force is the first row
         out = {}
-        for side, gid in self._sole_geom.items():
-            idx = np.flatnonzero((geoms[:, 0] == gid) | (geoms[:, 1] == gid))
-            force = 0.0
-            for i in idx:
-                mujoco.mj_contactForce(self.model, self.data, int(i), self._force6)
-                force += float(self._force6[0])
-            out[side] = FootContact(idx.size > 0, int(idx.size), force)
+        for side, gid in self._sole_items:
+            count, force = 0, 0.0
+            for (g1, g2), adr in zip(pairs, addresses, strict=True):
+                if g1 == gid or g2 == gid:
+                    count += 1
+                    force += efc_force.item(adr) if adr >= 0 else 0.0
+            out[side] = FootContact(count > 0, count, force)
+        return out
+
+    def _foot_contacts_decoded(self) -> dict[str, FootContact]:
+        """:meth:`foot_contacts` with :func:`mujoco.mj_contactForce` (pyramidal cones)."""
+        pairs = self.data.contact.geom.tolist()
+        out = {}
+        for side, gid in self._sole_items:
+            count, force = 0, 0.0
+            for i, (g1, g2) in enumerate(pairs):
+                if g1 == gid or g2 == gid:
+                    mujoco.mj_contactForce(self.model, self.data, i, self._force6)
+                    count += 1
+                    force += float(self._force6[0])
+            out[side] = FootContact(count > 0, count, force)
         return out
 
     def non_foot_ground_contacts(self) -> list[str]:

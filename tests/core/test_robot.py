@@ -109,3 +109,42 @@ def test_nominal_model_has_no_contacts(desc):
     assert np.all(m.geom_contype == 0)
     q = nominal_qpos(m, desc)
     assert q[2] > 0.9
+
+
+def _contacts_by_mj_contact_force(world: World) -> dict[str, tuple[bool, int, float]]:
+    """Foot contacts from mujoco.mj_contactForce contact by contact (the reference)."""
+    d, force6 = world.data, np.zeros(6)
+    out = {}
+    for side in ("left", "right"):
+        gid = world.model.geom(f"{side}_sole_geom").id
+        count, force = 0, 0.0
+        for i in range(d.ncon):
+            if gid in (d.contact.geom1[i], d.contact.geom2[i]):
+                mujoco.mj_contactForce(world.model, d, i, force6)
+                count, force = count + 1, force + float(force6[0])
+        out[side] = (count > 0, count, force)
+    return out
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+def test_foot_contacts_match_mj_contact_force(desc, cone, monkeypatch):
+    """The contact scan reads efc_force directly for elliptic cones; it must give exactly
+    what mj_contactForce gives, in a stance with contacts of both feet and after lift-off."""
+    import anchorwbc.world as world_module
+
+    def build(*args, **kwargs):
+        m = build_model(*args, **kwargs)
+        if cone == "pyramidal":
+            m.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        return m
+
+    monkeypatch.setattr(world_module, "build_model", build)
+    world = World(desc)
+    seen = set()
+    for _ in range(60):
+        feet = world.state().feet
+        assert {s: (c.in_contact, c.num_points, c.normal_force)
+                for s, c in feet.items()} == _contacts_by_mj_contact_force(world)
+        seen.add(tuple(c.num_points for c in feet.values()))
+        world.step(np.zeros(30), 10)
+    assert (4, 4) in seen and len(seen) > 1

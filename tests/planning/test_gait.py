@@ -126,3 +126,39 @@ def test_invalid_schedule(plan):
         GaitSchedule(plan, blend_time=-0.1)
     with pytest.raises(ValueError, match="early_touchdown_after"):
         GaitSchedule(plan, early_touchdown_after=1.5)
+
+
+def _uncached_state(gait: GaitSchedule, t: float):
+    """(step index, swing, stance, footholds) from the uncached lookups."""
+    k, swing = gait.swinging(t)
+    stance = tuple(s for s in ("left", "right") if s != swing)
+    return k, swing, stance, tuple(gait.foothold(s, t) for s in stance)
+
+
+def test_cached_segments_match_the_uncached_lookups(plan):
+    """Segments hold over [t_begin, t_end) and agree with the direct lookups, also at
+    the event times themselves and after an early touchdown changes the schedule."""
+    gait = GaitSchedule(plan, early_touchdown=True)
+    events = [s.t_liftoff for s in plan.steps] + [s.t_touchdown for s in plan.steps]
+    times = sorted([*np.arange(-0.5, 19.0, 0.01).tolist(), *events,
+                    *(np.nextafter(e, -np.inf) for e in events)])
+
+    def check() -> None:
+        for t in times:
+            seg = gait.segment(t)
+            assert seg.contains(t)
+            k, swing, stance, holds = _uncached_state(gait, t)
+            assert (seg.step_index, seg.swing, seg.stance) == (k, swing, stance), t
+            assert all(a is b for a, b in zip(seg.footholds, holds, strict=True)), t
+            assert (seg.swing_trajectory is None) == (swing is None)
+            assert gait.contact_weights(t) == gait.phase(t).contact_weight
+            for edge in (seg.t_begin, np.nextafter(seg.t_end, -np.inf)):
+                if np.isfinite(edge):
+                    assert _uncached_state(gait, edge)[:3] == (k, swing, stance), (t, edge)
+
+    check()
+    assert gait.report_contact(1.7, "right", True, position=[0.24, -0.14, 0.0], yaw=0.01)
+    seg = gait.segment(1.8)
+    assert seg.swing is None and seg.t_begin == 1.7  # the touchdown starts a new segment
+    assert gait.segment(5.5).swing_trajectory.start[0] == 0.24  # next right swing
+    check()

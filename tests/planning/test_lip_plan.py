@@ -193,3 +193,16 @@ def test_invalid_parameters():
         plan_lip(steps, dt=-0.005)
     with pytest.raises(ValueError, match="transfer_time"):
         plan_lip(steps, transfer_time=-1.0)
+
+
+def test_plan_is_read_only_and_sample_lists_match(default_case):
+    _, lip = default_case
+    for arr in (lip.t, lip.p, lip.v, lip.a, lip.jerk, lip.zmp, lip.zmp_ref):
+        assert not arr.flags.writeable
+    with pytest.raises(ValueError):
+        lip.p[0, 0] = 1.0
+    for t in [-1.0, 0.0, 0.0023, 7.3331, lip.t_end - 1e-4, lip.t_end, 30.0]:
+        p, v, a = lip.sample(t)
+        lists = lip.sample_lists(t)
+        for arr, values in zip((p, v, a), lists, strict=True):
+            assert arr.shape == (3,) and arr.tolist() == values

@@ -28,7 +28,7 @@ from anchorwbc.planning.footsteps import (
     standing_plan,
     straight_plan,
 )
-from anchorwbc.planning.gait import GaitPhase, GaitSchedule, TouchdownEvent
+from anchorwbc.planning.gait import GaitPhase, GaitSchedule, GaitSegment, TouchdownEvent
 from anchorwbc.planning.lip_plan import (
     LipPlan,
     PreviewController,
@@ -48,6 +48,7 @@ __all__ = [
     "FootstepPlan",
     "GaitPhase",
     "GaitSchedule",
+    "GaitSegment",
     "LipPlan",
     "PreviewController",
     "Side",

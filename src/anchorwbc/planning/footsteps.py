@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import json
 import math
+from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -245,10 +246,12 @@ class FootstepPlan:
     limits: StepLimits = field(default_factory=StepLimits)
     _footholds: dict[Side, tuple[Foothold, ...]] = field(init=False, repr=False)
     _phases: tuple[ContactPhase, ...] = field(init=False, repr=False)
-    _liftoffs: FloatArray = field(init=False, repr=False)
-    _touchdowns: FloatArray = field(init=False, repr=False)
-    _side_touchdowns: dict[Side, FloatArray] = field(init=False, repr=False)
-    _phase_starts: FloatArray = field(init=False, repr=False)
+    # Sorted event times [s] as tuples of floats, for bisect lookups (cheaper per call
+    # than np.searchsorted on small arrays).
+    _liftoffs: tuple[float, ...] = field(init=False, repr=False)
+    _touchdowns: tuple[float, ...] = field(init=False, repr=False)
+    _side_touchdowns: dict[Side, tuple[float, ...]] = field(init=False, repr=False)
+    _phase_starts: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         steps = tuple(self.steps)
@@ -263,15 +266,13 @@ class FootstepPlan:
         object.__setattr__(self, "_footholds", footholds)
         _check_step_lengths(steps, self.limits)
         _check_crossing(self, self.limits)
-        lo = np.array([s.t_liftoff for s in steps], dtype=float)
-        td = np.array([s.t_touchdown for s in steps], dtype=float)
-        object.__setattr__(self, "_liftoffs", lo)
-        object.__setattr__(self, "_touchdowns", td)
+        object.__setattr__(self, "_liftoffs", tuple(float(s.t_liftoff) for s in steps))
+        object.__setattr__(self, "_touchdowns", tuple(float(s.t_touchdown) for s in steps))
         object.__setattr__(self, "_side_touchdowns", {
-            side: np.array([f.t_touchdown for f in footholds[side]]) for side in SIDES})
+            side: tuple(float(f.t_touchdown) for f in footholds[side]) for side in SIDES})
         phases = _build_phases(self)
         object.__setattr__(self, "_phases", phases)
-        object.__setattr__(self, "_phase_starts", np.array([p.t_begin for p in phases]))
+        object.__setattr__(self, "_phase_starts", tuple(float(p.t_begin) for p in phases))
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -325,7 +326,7 @@ class FootstepPlan:
 
     def swing_step_index(self, t: float) -> int | None:
         """Index of the step whose swing interval [t_liftoff, t_touchdown) contains t."""
-        k = int(np.searchsorted(self._liftoffs, t, side="right")) - 1
+        k = bisect_right(self._liftoffs, t) - 1
         if k >= 0 and t < self._touchdowns[k]:
             return k
         return None
@@ -340,8 +341,7 @@ class FootstepPlan:
     def foothold_at(self, side: Side, t: float) -> Foothold:
         """The foothold of ``side`` most recently touched down at time t (during a swing:
         the foothold being left)."""
-        times = self._side_touchdowns[side]
-        k = max(int(np.searchsorted(times, t, side="right")) - 1, 0)
+        k = max(bisect_right(self._side_touchdowns[side], t) - 1, 0)
         return self._footholds[side][k]
 
     def stance_footholds(self, t: float) -> dict[Side, Foothold]:
@@ -356,7 +356,7 @@ class FootstepPlan:
     def phase_at(self, t: float) -> ContactPhase:
         """The contact phase containing t (clamped to the first/last phase)."""
         starts = self._phase_starts
-        k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, starts.size - 1))
+        k = min(max(bisect_right(starts, t) - 1, 0), len(starts) - 1)
         return self._phases[k]
 
     # ---------------------------------------------------------------- serialisation

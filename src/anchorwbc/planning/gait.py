@@ -23,10 +23,17 @@ foot's stance foothold is the actual pose, its weight ramps in from the actual t
 time, and its next swing starts from the actual pose.  The planned lift-off times and the
 LIP plan are not changed.  Late touchdown is not handled: a foot that has not touched down
 at the planned time is switched to stance anyway.  Contact-loss reports are ignored.
+
+Per-call cost: the discrete state (swinging step, stance footholds, swing trajectory) only
+changes at plan and touchdown times, so :meth:`GaitSchedule.segment` returns it as a
+:class:`GaitSegment` cached over the interval between two such times; only the contact
+weights and swing samples are evaluated per call.
 """
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -76,6 +83,28 @@ class GaitPhase:
         return side in self.stance
 
 
+@dataclass(frozen=True, eq=False)
+class GaitSegment:
+    """The gait's discrete state, constant over [t_begin, t_end) [s] (until the schedule
+    changes by :meth:`GaitSchedule.report_contact` or :meth:`GaitSchedule.reset`).
+
+    ``step_index`` and ``swing`` are as in :class:`GaitPhase`; ``stance`` lists the feet in
+    contact in :data:`SIDES` order and ``footholds`` their footholds in the same order;
+    ``swing_trajectory`` is the swinging foot's (None in double support).
+    """
+
+    t_begin: float
+    t_end: float
+    step_index: int | None
+    swing: Side | None
+    stance: tuple[Side, ...]
+    footholds: tuple[Foothold, ...]
+    swing_trajectory: SwingTrajectory | None
+
+    def contains(self, t: float) -> bool:
+        return self.t_begin <= t < self.t_end
+
+
 class GaitSchedule:
     """Phase machine over a :class:`FootstepPlan` (see the module docstring)."""
 
@@ -114,9 +143,22 @@ class GaitSchedule:
         self._events: dict[int, TouchdownEvent] = {}
         self._footholds: dict[Side, list[Foothold]] = {
             side: list(self.plan.footholds(side)) for side in SIDES}
-        self._touchdown_times: dict[Side, FloatArray] = {
-            side: np.array([f.t_touchdown for f in self._footholds[side]]) for side in SIDES}
+        # touchdown times [s] of self._footholds, sorted, for bisect lookups
+        self._touchdown_times: dict[Side, list[float]] = {
+            side: [float(f.t_touchdown) for f in self._footholds[side]] for side in SIDES}
         self._swings: dict[int, SwingTrajectory] = {}
+        self._schedule_changed()
+
+    def _schedule_changed(self) -> None:
+        """Recompute the segment boundaries and forget cached segments."""
+        steps = self.plan.steps
+        times = {*(s.t_liftoff for s in steps), *(s.t_touchdown for s in steps),
+                 *(e.t for e in self._events.values())}
+        for side in SIDES:
+            times.update(self._touchdown_times[side])
+        # every time at which swinging() or foothold() can change, sorted [s]
+        self._boundaries: list[float] = sorted(float(x) for x in times)
+        self._segments: list[GaitSegment] = []  # the two most recently used
 
     # ------------------------------------------------------------------ queries
     @property
@@ -149,35 +191,73 @@ class GaitSchedule:
 
     def foothold(self, side: Side, t: float) -> Foothold:
         """Foothold of ``side`` most recently touched down at t (actual if early)."""
-        times = self._touchdown_times[side]
-        i = max(int(np.searchsorted(times, t, side="right")) - 1, 0)
+        i = max(bisect_right(self._touchdown_times[side], t) - 1, 0)
         return self._footholds[side][i]
 
-    def phase(self, t: float) -> GaitPhase:
-        """Gait state at time t [s]."""
+    def swinging(self, t: float) -> tuple[int | None, Side | None]:
+        """(step index, swinging foot) at time t [s]: the step whose planned swing
+        interval contains t (None in planned double support) and the foot that swings
+        (None in double support, also after an early touchdown of that step)."""
         k = self.plan.swing_step_index(t)
-        swing: Side | None = None
         if k is not None:
             event = self._events.get(k)
             if event is None or t < event.t:
-                swing = self.plan.steps[k].side
-        stance = frozenset(s for s in SIDES if s != swing)
-        footholds = {side: self.foothold(side, t) for side in SIDES if side in stance}
-        weights = {side: (self._weight(footholds[side], t) if side in stance else 0.0)
-                   for side in SIDES}
-        sample = progress = None
+                return k, self.plan.steps[k].side
+        return k, None
+
+    def segment(self, t: float) -> GaitSegment:
+        """The discrete gait state at time t [s], cached over its interval."""
+        for seg in self._segments:
+            if seg.t_begin <= t < seg.t_end:
+                return seg
+        seg = self._make_segment(t)
+        if seg.contains(t):  # (not for NaN)
+            self._segments = [seg, *self._segments[:1]]
+        return seg
+
+    def _make_segment(self, t: float) -> GaitSegment:
+        k, swing = self.swinging(t)
+        stance = tuple(side for side in SIDES if side != swing)
+        traj = None
         if swing is not None:
             assert k is not None
             traj = self.swing_trajectory(k)
-            sample, progress = traj.sample(t), traj.progress(t)
+        bounds = self._boundaries
+        i = bisect_right(bounds, t)
+        return GaitSegment(
+            t_begin=bounds[i - 1] if i > 0 else -math.inf,
+            t_end=bounds[i] if i < len(bounds) else math.inf,
+            step_index=k, swing=swing, stance=stance,
+            footholds=tuple(self.foothold(side, t) for side in stance),
+            swing_trajectory=traj)
+
+    def contact_weights(self, t: float) -> dict[Side, float]:
+        """Contact weight of both feet at time t [s] (``phase(t).contact_weight`` without
+        the swing sample)."""
+        seg = self.segment(t)
+        weights = dict.fromkeys(SIDES, 0.0)
+        for side, hold in zip(seg.stance, seg.footholds, strict=True):
+            weights[side] = self.foothold_weight(hold, t)
+        return weights
+
+    def phase(self, t: float) -> GaitPhase:
+        """Gait state at time t [s]."""
+        seg = self.segment(t)
+        sample = progress = None
+        if seg.swing_trajectory is not None:
+            sample = seg.swing_trajectory.sample(t)
+            progress = seg.swing_trajectory.progress(t)
         return GaitPhase(
-            t=t, mode="single" if swing is not None else "double", stance=stance,
-            swing=swing, step_index=k, swing_progress=progress, swing_sample=sample,
-            footholds=footholds, contact_weight=weights,
+            t=t, mode="single" if seg.swing is not None else "double",
+            stance=frozenset(seg.stance), swing=seg.swing, step_index=seg.step_index,
+            swing_progress=progress, swing_sample=sample,
+            footholds=dict(zip(seg.stance, seg.footholds, strict=True)),
+            contact_weight=self.contact_weights(t),
         )
 
-    def _weight(self, foothold: Foothold, t: float) -> float:
-        """Linear load ramps after touchdown and before lift-off."""
+    def foothold_weight(self, foothold: Foothold, t: float) -> float:
+        """Contact weight in [0, 1] of a stance foot on ``foothold`` at time t [s]: the
+        linear load ramps after touchdown and before lift-off."""
         rise = 1.0 if foothold.t_touchdown <= self.plan.t_start else self._ramp(
             t - foothold.t_touchdown)
         return min(rise, self._ramp(foothold.t_liftoff - t))
@@ -218,8 +298,7 @@ class GaitSchedule:
         i = self._landing[k]
         self._footholds[side][i] = replace(self._footholds[side][i], position=pos, yaw=yaw_td,
                                            t_touchdown=float(t))
-        times = self._touchdown_times[side].copy()
-        times[i] = float(t)
-        self._touchdown_times[side] = times
+        self._touchdown_times[side][i] = float(t)
         self._swings.pop(k + 2, None)  # the next swing of this foot starts from here
+        self._schedule_changed()
         return True

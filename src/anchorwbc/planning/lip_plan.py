@@ -48,7 +48,7 @@ support polygon stay inside it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -241,7 +241,8 @@ class LipPlan:
     acceleration; jerk (N, 2) [m/s³] is constant on [t_k, t_{k+1}) (last row 0);
     zmp (N, 2) = p_xy − (h/g) a_xy is the ZMP of this trajectory (eq. 2), zmp_ref (N, 2)
     the reference it tracks.  ``terminal_correction`` is the largest jerk change [m/s³]
-    applied to end exactly at rest.
+    applied to end exactly at rest.  The arrays are read-only copies (the plan is
+    immutable, so its per-sample rows can be tabulated once for :meth:`sample`).
     """
 
     t: FloatArray
@@ -256,6 +257,19 @@ class LipPlan:
     ground_z: float
     dt: float
     terminal_correction: float
+    # Python-float tables for the per-call lookup: t_k [s] and the rows
+    # (p, v, a, jerk)_k = (px, py, pz, vx, vy, vz, ax, ay, az, jx, jy).
+    _times: tuple[float, ...] = field(init=False, repr=False)
+    _rows: tuple[tuple[float, ...], ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("t", "p", "v", "a", "jerk", "zmp", "zmp_ref"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "_times", tuple(self.t.tolist()))
+        rows = np.hstack([self.p, self.v, self.a, self.jerk]).tolist()
+        object.__setattr__(self, "_rows", tuple(map(tuple, rows)))
 
     @property
     def t_start(self) -> float:
@@ -273,14 +287,19 @@ class LipPlan:
     def sample(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(p, v, a) (3,) at time t [s], exact between samples (cubic of the constant jerk),
         clamped to the first sample before the start and holding the last after the end."""
+        pos, vel, acc = self.sample_lists(t)
+        return np.array(pos), np.array(vel), np.array(acc)
+
+    def sample_lists(self, t: float) -> tuple[list[float], list[float], list[float]]:
+        """:meth:`sample` as three lists of 3 floats [m, m/s, m/s²] (the same numbers;
+        scalar arithmetic, cheaper per call than NumPy on 2-vectors)."""
         k, tau = self._locate(t)
-        j = self.jerk[k]
-        acc = self.a[k].copy()
-        vel = self.v[k].copy()
-        pos = self.p[k].copy()
-        pos[:2] += vel[:2] * tau + acc[:2] * tau**2 / 2.0 + j * tau**3 / 6.0
-        vel[:2] += acc[:2] * tau + j * tau**2 / 2.0
-        acc[:2] += j * tau
+        px, py, pz, vx, vy, vz, ax, ay, az, jx, jy = self._rows[k]
+        tau2, tau3 = tau**2, tau**3
+        pos = [px + (vx * tau + ax * tau2 / 2.0 + jx * tau3 / 6.0),
+               py + (vy * tau + ay * tau2 / 2.0 + jy * tau3 / 6.0), pz]
+        vel = [vx + (ax * tau + jx * tau2 / 2.0), vy + (ay * tau + jy * tau2 / 2.0), vz]
+        acc = [ax + jx * tau, ay + jy * tau, az]
         return pos, vel, acc
 
     def sample_zmp(self, t: float) -> FloatArray:
@@ -289,10 +308,13 @@ class LipPlan:
         return pos[:2] - acc[:2] / self.omega2
 
     def _locate(self, t: float) -> tuple[int, float]:
-        n = self.t.size
-        s = (float(t) - self.t_start) / self.dt
+        """(sample index k, time since t_k [s] clamped to [0, dt]; 0 at the last sample)."""
+        times = self._times
+        n = len(times)
+        t = float(t)
+        s = (t - times[0]) / self.dt
         k = int(min(max(math.floor(s), 0), n - 1))
-        tau = min(max(float(t) - float(self.t[k]), 0.0), self.dt) if k < n - 1 else 0.0
+        tau = min(max(t - times[k], 0.0), self.dt) if k < n - 1 else 0.0
         return k, tau
 
     def dynamics_residual(self) -> float:

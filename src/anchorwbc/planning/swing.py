@@ -16,7 +16,7 @@ Positions are of the sole centre (the foothold point) [m]; yaw [rad].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -61,6 +61,14 @@ class SwingTrajectory:
     start_yaw: float = 0.0
     end_yaw: float = 0.0
     apex_height: float = 0.10
+    # Per-sample constants as Python floats (derived in __post_init__; scalar arithmetic
+    # on floats is much cheaper per call than NumPy on 3-vectors, and rounds identically).
+    _start_xyz: tuple[float, float, float] = field(init=False, repr=False)
+    _delta_xyz: tuple[float, float, float] = field(init=False, repr=False)  # end − start [m]
+    _inv_duration: float = field(init=False, repr=False)  # 1/T [1/s]
+    _delta_yaw: float = field(init=False, repr=False)  # shorter way round [rad]
+    _end_z: float = field(init=False, repr=False)  # m
+    _apex_z: float = field(init=False, repr=False)  # m
 
     def __post_init__(self) -> None:
         for name in ("start", "end"):
@@ -76,6 +84,12 @@ class SwingTrajectory:
             )
         if not self.apex_height >= 0.0:
             raise ValueError(f"apex_height must be >= 0, got {self.apex_height} m")
+        object.__setattr__(self, "_start_xyz", tuple(self.start.tolist()))
+        object.__setattr__(self, "_delta_xyz", tuple((self.end - self.start).tolist()))
+        object.__setattr__(self, "_inv_duration", 1.0 / self.duration)
+        object.__setattr__(self, "_delta_yaw", wrap_angle(self.end_yaw - self.start_yaw))
+        object.__setattr__(self, "_end_z", float(self.end[2]))
+        object.__setattr__(self, "_apex_z", self.apex_z)
 
     @classmethod
     def from_step(cls, step: Step, apex_height: float = 0.10,
@@ -107,24 +121,27 @@ class SwingTrajectory:
         """Desired pose, velocity and acceleration at time t [s] (clamped outside the
         swing)."""
         tau = self.progress(t)
-        inv_t = 1.0 / self.duration
+        inv_t = self._inv_duration
         s, ds, dds = min_jerk(tau)
-        delta = self.end - self.start
-        pos = self.start + delta * s
-        vel = delta * (ds * inv_t)
-        acc = delta * (dds * inv_t * inv_t)
-        pos[2], vel[2], acc[2] = self._height(tau, inv_t)
-        dyaw = wrap_angle(self.end_yaw - self.start_yaw)
-        return SwingSample(pos, vel, acc, self.start_yaw + dyaw * s, dyaw * ds * inv_t,
+        x0, y0, _ = self._start_xyz
+        dx, dy, _ = self._delta_xyz
+        rate = ds * inv_t  # ds/dt [1/s]
+        rate2 = dds * inv_t * inv_t  # d²s/dt² [1/s²]
+        z, vz, az = self._height(tau, inv_t)
+        dyaw = self._delta_yaw
+        return SwingSample(np.array([x0 + dx * s, y0 + dy * s, z]),
+                           np.array([dx * rate, dy * rate, vz]),
+                           np.array([dx * rate2, dy * rate2, az]),
+                           self.start_yaw + dyaw * s, dyaw * ds * inv_t,
                            dyaw * dds * inv_t * inv_t)
 
     def _height(self, tau: float, inv_t: float) -> tuple[float, float, float]:
         """(z, ż, z̈) of the two quintic halves."""
-        z_apex = self.apex_z
+        z_apex = self._apex_z
         if tau <= 0.5:
-            z_from, z_to, sigma = float(self.start[2]), z_apex, 2.0 * tau
+            z_from, z_to, sigma = self._start_xyz[2], z_apex, 2.0 * tau
         else:
-            z_from, z_to, sigma = z_apex, float(self.end[2]), 2.0 * tau - 1.0
+            z_from, z_to, sigma = z_apex, self._end_z, 2.0 * tau - 1.0
         s, ds, dds = min_jerk(sigma)
         dz = z_to - z_from
         rate = 2.0 * inv_t  # dσ/dt
