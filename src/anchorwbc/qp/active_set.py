@@ -116,9 +116,9 @@ class ActiveSetWarmStart:
     """Wraps ``inner`` with the verified active-set warm start (see the module docstring).
 
     Tolerances: a bound or row counts as violated beyond ``tol`` (absolute, in its own unit:
-    N, N m, m/s² …); working rows must hold to ``tol`` + ``residual_rtol`` |b|; an inequality
-    multiplier of the wrong sign beyond ``dual_rtol`` (1 + ‖ν‖∞) is wrong; stationarity
-    must hold to ``stationarity_rtol`` (1 + ‖g + Aᵀν‖∞)."""
+    N, N m, m/s² …); working rows must hold to ``tol`` + ``residual_rtol`` ‖b‖∞; an
+    inequality multiplier of the wrong sign beyond ``dual_rtol`` (1 + ‖ν‖∞) is wrong;
+    stationarity must hold to ``stationarity_rtol`` (1 + ‖g + Aᵀν‖∞)."""
 
     def __init__(self, inner: QPSolver, enabled: bool = True, max_corrections: int = 2,
                  tol: float = 1e-6, residual_rtol: float = 1e-8, dual_rtol: float = 1e-9,
@@ -195,26 +195,35 @@ class ActiveSetWarmStart:
         tolerances); otherwise the corrected working set (the same set when only the
         accuracy failed)."""
         z = stack @ x
-        tol = self.tol
         lower, upper = limits
-        above = z - upper > tol
-        below = lower - z > tol
-        above[ws.index] = False
-        below[ws.index] = False
-        outside = above | below
-        wrong = ws.sign * nu < -self.dual_rtol * (1.0 + np.abs(nu).max())
-        res = np.abs(z[ws.index] - b) - self.residual_rtol * np.abs(b)
+        excess = np.maximum(z - upper, lower - z)  # > 0 outside [lower, upper]
+        excess[ws.index] = -np.inf  # working entries: checked by their residual below
+        worst_sign = float((ws.sign * nu).min()) if nu.size else 0.0
         if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
             stat = p.h_diag * x + p.h_rows.T @ (p.h_rows @ x) + y
         else:
             stat = p.H @ x + y
-        accurate = res.max() <= tol and np.abs(stat).max() <= self.stationarity_rtol * (
-            1.0 + np.abs(y).max())
-        if accurate and not (outside.any() or wrong.any()):
+        if (excess.max() <= self.tol
+                and worst_sign >= -self.dual_rtol * (1.0 + float(np.abs(nu).max()))
+                and float(np.abs(z[ws.index] - b).max()) <= self.tol + self.residual_rtol
+                * float(np.abs(b).max())
+                and float(np.abs(stat).max()) <= self.stationarity_rtol * (
+                    1.0 + float(np.abs(y).max()))):
             return None
+        return self._corrected(p, stack, x, z, limits, nu, ws)
+
+    def _corrected(self, p: QPProblem, stack: np.ndarray, x: np.ndarray, z: np.ndarray,
+                   limits: np.ndarray, nu: np.ndarray, ws: _WorkingSet) -> _WorkingSet:
+        """One primal-dual active-set step: inequalities whose multiplier has the wrong sign
+        leave the set, violated bounds and rows enter it."""
         size = stack.shape[0]
         if not np.all(np.isfinite(x)):
             return _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
+        lower, upper = limits
+        above, below = z - upper > self.tol, lower - z > self.tol
+        above[ws.index] = False
+        below[ws.index] = False
+        wrong = ws.sign * nu < -self.dual_rtol * (1.0 + np.abs(nu).max())
         neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
         keep = ~wrong[neq:]
         active = np.concatenate([ws.index[neq:][keep], np.flatnonzero(above),

@@ -16,6 +16,7 @@ pattern is fixed by the layout), so the rows are zeroed once, when the QP is bui
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -72,9 +73,9 @@ class WholeBodyQP:
 
     def _assemble_cost(self, ctx: QPContext, p: QPProblem) -> None:
         """h, R and g of the structured cost (see the module docstring)."""
-        diag = p.h_diag
+        diag, g = p.h_diag, p.g
         diag.fill(0.0)
-        g = np.zeros(p.n)
+        g.fill(0.0)
         terms = []
         nrows = 0
         for task in self.tasks:
@@ -90,7 +91,7 @@ class WholeBodyQP:
                 if b is not None:
                     g[cols] -= w2 * b
             else:
-                terms.append((cols, np.sqrt(w2), a, b))
+                terms.append((cols, math.sqrt(w2), a, b))
                 nrows += a.shape[0]
         rows = np.zeros((nrows, p.n))
         rho = np.empty(nrows)
@@ -102,7 +103,6 @@ class WholeBodyQP:
             i += k
         g -= rows.T @ rho
         p.h_rows = rows
-        p.g[:] = g
 
     def torques(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
         """Joint torques [N m] of a solution x: x[τ] when τ is a decision variable, else the

@@ -10,13 +10,16 @@ import numpy as np
 from anchorwbc.qp.context import QPContext
 
 
-def rotation_error(r_des: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame) [rad] of R_des R^T: the rotation taking R to R_des."""
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, (r_des @ r.T).ravel())
-    err = np.zeros(3)
-    mujoco.mju_quat2Vel(err, q, 1.0)
-    return err
+def rotation_error(r_des: np.ndarray, r: np.ndarray, out: np.ndarray | None = None,
+                   quat: np.ndarray | None = None) -> np.ndarray:
+    """Rotation vector (world frame) [rad] of R_des R^T: the rotation taking R to R_des.
+
+    ``out`` (3,) and ``quat`` (4,) may pass scratch buffers (the tasks' hot path does)."""
+    quat = np.empty(4) if quat is None else quat
+    out = np.empty(3) if out is None else out
+    mujoco.mju_mat2Quat(quat, (r_des @ r.T).reshape(9))
+    mujoco.mju_quat2Vel(out, quat, 1.0)
+    return out
 
 
 @dataclass
@@ -26,7 +29,11 @@ class TorsoOrientationTask:
     kd: float = 20.0  # 1/s
     name: str = "torso orientation"
 
+    def __post_init__(self) -> None:
+        self._err, self._quat = np.empty(3), np.empty(4)
+
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         torso = ctx.model.torso
-        acc = self.kp * rotation_error(ctx.refs.torso_rot, torso.rot) - self.kd * torso.vel[3:6]
-        return ctx.layout.qdd, torso.jac[3:6], acc - torso.jdot_v[3:6]
+        err = rotation_error(ctx.refs.torso_rot, torso.rot, self._err, self._quat)
+        acc = self.kp * err - (self.kd * torso.vel[3:6] + torso.jdot_v[3:6])
+        return ctx.layout.qdd, torso.jac[3:6], acc

@@ -24,17 +24,31 @@ class SwingFootTask:
     kd_rot: float = 28.0
     name: str = "swing foot (16)"
 
+    def __post_init__(self) -> None:
+        self._quat = np.empty(4)
+
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
-        swing = {s: t for s, t in ctx.refs.swing.items() if s not in ctx.layout.stance}
+        swing = [(s, t) for s, t in ctx.refs.swing.items() if s not in ctx.layout.stance]
         if not swing:
             return None
-        rows_a, rows_b = [], []
-        for side, target in swing.items():
+        if len(swing) == 1:  # walking: one swing foot
+            side, target = swing[0]
             foot = ctx.model.feet[side]
-            acc_lin = target.acc + self.kp * (target.pos - foot.pos) + self.kd * (
-                target.vel - foot.vel[0:3])
-            acc_ang = target.ang_acc + self.kp_rot * rotation_error(target.rot, foot.rot) + (
-                self.kd_rot * (target.ang_vel - foot.vel[3:6]))
-            rows_a.append(foot.jac)
-            rows_b.append(np.concatenate([acc_lin, acc_ang]) - foot.jdot_v)
-        return ctx.layout.qdd, np.vstack(rows_a), np.concatenate(rows_b)
+            return ctx.layout.qdd, foot.jac, self._acceleration(target, foot)
+        feet = [ctx.model.feet[side] for side, _ in swing]
+        return (ctx.layout.qdd, np.vstack([foot.jac for foot in feet]),
+                np.concatenate([self._acceleration(t, f) for (_, t), f in zip(swing, feet,
+                                                                               strict=True)]))
+
+    def _acceleration(self, target, foot) -> np.ndarray:
+        """Desired J v̇ = ẍ_des − J̇ v (6,) of one foot [m/s², rad/s²]."""
+        b = np.empty(6)
+        vel = foot.vel
+        b[0:3] = self.kp * (target.pos - foot.pos) + self.kd * (target.vel - vel[0:3])
+        rotation_error(target.rot, foot.rot, b[3:6], self._quat)
+        b[3:6] *= self.kp_rot
+        b[3:6] += self.kd_rot * (target.ang_vel - vel[3:6])
+        b[0:3] += target.acc
+        b[3:6] += target.ang_acc
+        b -= foot.jdot_v
+        return b
