@@ -177,5 +177,5 @@ class WholeBodyController:
         return ControlOutput(
             tau=tau, ok=result.ok or self.consecutive_failures <= self.config.max_failures,
             status=result.status, solve_time_us=result.solve_time_us,
-            fallback=not result.ok, forces=x[lay.f].copy(), qdd=x[lay.qdd].copy(), log=log,
+            fallback=not result.ok, forces=x[lay.f], qdd=x[lay.qdd], log=log,  # x is this step's
         )

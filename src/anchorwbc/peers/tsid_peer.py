@@ -501,9 +501,15 @@ def nominal_dynamics_residual(nominal: NominalModel, q: np.ndarray, v: np.ndarra
 
 # -- replay and comparison ---------------------------------------------------------------------
 def compare(states: Sequence, control_rate: float = 1000.0,
-            progress: Callable[[str], None] | None = None) -> dict:
+            progress: Callable[[str], None] | None = None, block: int = 250) -> dict:
     """Replay recorded standard-controller states through a fresh standard controller and
-    the TSID peer, interleaved step by step; timings [µs] and agreement of the solutions.
+    the TSID peer; timings [µs] and agreement of the solutions.
+
+    Two passes over the same states: *interleaved* (our step, then TSID's, state by state:
+    each runs right after the other has evicted its data from the caches, the colder case)
+    and *blocked* (alternating runs of ``block`` consecutive states through each, with
+    fresh instances: each runs with warm caches, as in a loop that does nothing else; the
+    alternation cancels slow drifts of the machine's load between the two).
 
     ``states``: objects with ``q``, ``v``, ``t`` and ``ref`` (``bench.RecordedState``)."""
     from dataclasses import replace  # noqa: PLC0415
@@ -553,12 +559,14 @@ def compare(states: Sequence, control_rate: float = 1000.0,
             residual_ours = max(residual_ours, nominal_dynamics_residual(nominal, s.q, s.v, res))
     ours_step = percentiles(ours_t["step_us"])
     tsid_step = percentiles(tsid_t["step_us"])
+    blocked = _blocked_replay(states, ours.config, block)
     out_dict = {
         "states": n,
         "step_us": tsid_step,
         **{k: percentiles(tsid_t[k]) for k in keys if k != "step_us"},
         "standard_replay": {k: percentiles(v) for k, v in ours_t.items()},
         "ratio_standard_over_tsid": ours_step["median"] / tsid_step["median"],
+        "blocked": blocked,
         "qp_failures": failures,
         "agreement": {
             **{key: {"single_support": percentiles(val[np.isfinite(val) & (n_stance == 1)]),
@@ -589,6 +597,45 @@ def compare(states: Sequence, control_rate: float = 1000.0,
     return out_dict
 
 
+def _blocked_replay(states: Sequence, config, block: int) -> dict:
+    """Step timings [µs] of the blocked pass of :func:`compare` (fresh instances)."""
+    from anchorwbc.bench import percentiles  # noqa: PLC0415
+    from anchorwbc.controllers import make_controller  # noqa: PLC0415
+    from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
+
+    desc = valkyrie()
+    ours = make_controller("standard", NominalModel(desc), config=config)
+    ours.control_dt = 1.0 / config.control_rate
+    peer = TsidStandardPeer(NominalModel(desc), config)
+    n = len(states)
+    ours_us, tsid_us = np.full(n, np.nan), np.full(n, np.nan)
+    if n:
+        ours.reset(states[0].q, states[0].v, states[0].t)
+    for start in range(0, n, max(1, block)):
+        chunk = range(start, min(n, start + max(1, block)))
+        for i in chunk:
+            s = states[i]
+            ours.step(s.q, s.v, s.t, s.ref)
+            ours_us[i] = ours.timing["step_us"]
+        for i in chunk:
+            s = states[i]
+            tsid_us[i] = peer.step(s.q, s.v, s.t, s.ref).timing["step_us"]
+    o, t = percentiles(ours_us), percentiles(tsid_us)
+    return {"block": block, "ours_step_us": o, "tsid_step_us": t,
+            "ratio_standard_over_tsid": o["median"] / t["median"]}
+
+
+def _blocked_lines(blocked: dict | None, row: Callable[[str, dict], str]) -> list[str]:
+    if not blocked:
+        return []
+    return [f"  blocked replay (alternating runs of {blocked['block']} states through each, "
+            "warm caches):",
+            row("ours: standard step", blocked["ours_step_us"]),
+            row("TSID: whole step", blocked["tsid_step_us"]),
+            f"  ratio standard / TSID, blocked (step medians): "
+            f"{blocked['ratio_standard_over_tsid']:.2f}"]
+
+
 def format_comparison(peer: dict) -> list[str]:
     """Printable lines of :func:`compare`'s result."""
     eq, ag, st = peer["equivalence"], peer["agreement"], peer["standard_replay"]
@@ -600,7 +647,8 @@ def format_comparison(peer: dict) -> list[str]:
 
     return [
         f"TSID peer: the standard QP in TSID, {peer['states']} recorded standard-controller "
-        f"states replayed through both (interleaved), {peer['qp_failures']} TSID failures",
+        f"states replayed through both (interleaved step by step), {peer['qp_failures']} "
+        "TSID failures",
         f"  model equivalence (pinocchio from our MJCF): mass rel {eq['mass_rel']:.1e}, "
         f"M rel {eq['mass_matrix_rel']:.1e}, kinetic energy rel "
         f"{eq['kinetic_energy_rel']:.1e}, bias rel {eq['bias_rel']:.1e}, CoM "
@@ -617,6 +665,7 @@ def format_comparison(peer: dict) -> list[str]:
         row("TSID: solve (eiquadprog)", peer["solve_us"]),
         row("TSID: decode", peer["decode_us"]),
         f"  ratio standard / TSID (step medians): {peer['ratio_standard_over_tsid']:.2f}",
+        *_blocked_lines(peer.get("blocked"), row),
         *(f"  agreement, {phase.replace('_', ' ')}: max |τ_ours − τ_TSID| median "
           f"{ag['tau_max_abs_diff_nm'][phase]['median']:.1e} N m "
           f"(p99 {ag['tau_max_abs_diff_nm'][phase]['p99']:.1e}), ‖Δτ‖/‖τ‖ median "

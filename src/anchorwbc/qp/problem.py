@@ -11,7 +11,8 @@ The dense H (n × n) is never formed on the hot path; the warm-started solver
 (:mod:`anchorwbc.qp.active_set`) works with R directly, and a cold solver forms H on demand.
 
 Constraints.  Each block writes the same entries of its rows every step (its sparsity
-pattern is fixed by the layout), so the rows are zeroed once, when the QP is built.
+pattern is fixed by the layout), so the rows are zeroed once, when the QP is built; the
+variable bounds likewise start at ±inf and each bound constraint rewrites its own entries.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ class WholeBodyQP:
             if isinstance(con, TorqueLimits) and not layout.with_tau:
                 self._tau_rows = rows
         self._first = True
+        self._diag_key: tuple | None = None
         self.problem = QPProblem.allocate(layout.n, equality, num_cost_rows=0)
 
     def assemble(self, ctx: QPContext) -> QPProblem:
@@ -65,19 +67,17 @@ class WholeBodyQP:
         for con, rows in self._blocks:
             con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], first)
         self._first = False
-        p.lb.fill(-np.inf)
-        p.ub.fill(np.inf)
-        for bound in self.bounds:
+        for bound in self.bounds:  # like the rows: the same entries every step
             bound.fill_bounds(ctx, p.lb, p.ub)
         return p
 
     def _assemble_cost(self, ctx: QPContext, p: QPProblem) -> None:
         """h, R and g of the structured cost (see the module docstring)."""
-        diag, g = p.h_diag, p.g
-        diag.fill(0.0)
+        g = p.g
         g.fill(0.0)
         terms = []
         nrows = 0
+        diag_terms = []
         for task in self.tasks:
             if task.weight == 0.0:
                 continue
@@ -87,7 +87,7 @@ class WholeBodyQP:
             cols, a, b = term
             w2 = 2.0 * task.weight
             if a is None:  # identity: the term is w ‖x[cols] − b‖² (b None: b = 0)
-                diag[cols] += w2
+                diag_terms.append((cols.start, cols.stop, w2))
                 if b is not None:
                     g[cols] -= w2 * b
             else:
@@ -103,6 +103,12 @@ class WholeBodyQP:
             i += k
         g -= rows.T @ rho
         p.h_rows = rows
+        key = tuple(diag_terms)
+        if key != self._diag_key:  # the diagonal only changes with the identity terms
+            p.h_diag.fill(0.0)
+            for start, stop, w2 in diag_terms:
+                p.h_diag[start:stop] += w2
+            self._diag_key = key
 
     def torques(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
         """Joint torques [N m] of a solution x: x[τ] when τ is a decision variable, else the

@@ -30,7 +30,8 @@ class Constraint(Protocol):
 
 
 class BoundConstraint(Protocol):
-    """Simple bounds on some decision variables."""
+    """Simple bounds on some decision variables.  ``fill_bounds`` writes the same entries of
+    ``lb``/``ub`` every step (they start at ∓inf and are not reset between steps)."""
 
     name: str
 
