@@ -94,14 +94,15 @@ class WholeBodyQP:
                 terms.append((cols, math.sqrt(w2), a, b))
                 nrows += a.shape[0]
         rows = np.zeros((nrows, p.n))
-        rho = np.empty(nrows)
+        scale = np.empty(nrows)  # √(2w) of each row
         i = 0
-        for cols, sw, a, b in terms:
+        for cols, sw, a, _ in terms:
             k = a.shape[0]
             np.multiply(a, sw, out=rows[i:i + k, cols])
-            np.multiply(b, sw, out=rho[i:i + k])
+            scale[i:i + k] = sw
             i += k
-        g -= rows.T @ rho
+        if terms:  # g −= Σ 2w Aᵀb = Rᵀ (√(2w) b)
+            g -= rows.T @ (scale * np.concatenate([t[3] for t in terms]))
         p.h_rows = rows
         key = tuple(diag_terms)
         if key != self._diag_key:  # the diagonal only changes with the identity terms
