@@ -45,6 +45,9 @@ def test_short_bench_has_documented_shape(short_result):
         assert math.isfinite(rtf) and rtf > 0.0
         assert entry["steps"] == 300 and not entry["fell"]
         assert 0.0 < entry["glue_fraction"] < 1.0
+        counts = entry["warm_start"]  # every solve of the run, warm-up included
+        assert set(counts) == {"warm_hits", "corrected", "cold_solves"}
+        assert sum(counts.values()) >= entry["steps"] and counts["cold_solves"] >= 1
 
 
 def test_report_lists_every_phase(short_result):
@@ -129,4 +132,8 @@ def test_peer_bench_shape():
     assert peer["agreement"]["dynamics_residual_nominal_rel"] < 1e-9
     # walking double support: TSID and our standard QP give the same torques
     assert peer["agreement"]["tau_max_abs_diff_nm"]["double_support"]["median"] < 0.05
-    assert "TSID peer" in bench.format_report(result)
+    blocked = peer["blocked"]  # the same states again, in alternating runs
+    assert _finite_positive(blocked["ours_step_us"]) and _finite_positive(blocked["tsid_step_us"])
+    assert blocked["ratio_standard_over_tsid"] > 0
+    text = bench.format_report(result)
+    assert "TSID peer" in text and "blocked replay" in text
