@@ -1,4 +1,4 @@
-"""The optimised QP (τ eliminated, 3-row (18), screening warm start) against the
+"""The optimised QP (τ eliminated, 3-row (18), verified active-set warm start) against the
 straightforward one (the paper's full (18) with τ and τ0, cold solves), on recorded states
 of a walking run."""
 
