@@ -20,7 +20,7 @@ def lip_interface(
     x2: np.ndarray, p_lip: np.ndarray, v_lip: np.ndarray, gain: np.ndarray
 ) -> np.ndarray:
     """Eq. (4): u2 = v_lip + K (x2 − p_lip) [m/s]; ``gain`` is the (3, 3) Hurwitz K."""
-    return np.asarray(v_lip) + gain @ (np.asarray(x2) - np.asarray(p_lip))
+    return np.asarray(v_lip) + np.dot(gain, np.asarray(x2) - np.asarray(p_lip))
 
 
 def check_hurwitz(gain: np.ndarray) -> None:
@@ -56,7 +56,7 @@ class EnergyShapingInterface:
         ``kd`` may pass a precomputed :meth:`kd_diag` (the controller's hot path does)."""
         kd = self.kd_diag(v.shape[0]) if kd is None else kd
         jt = jac.T
-        a = tau_g - (2.0 * self.kappa) * (jt @ error) - kd * v
+        a = tau_g - (2.0 * self.kappa) * jt.dot(error) - kd * v
         b = kd[:, None] * jt
         return a, b
 

@@ -50,7 +50,7 @@ def skew(p: np.ndarray) -> np.ndarray:
 def skew_row(points: np.ndarray) -> np.ndarray:
     """[skew(p_1) … skew(p_k)] as one (3, 3k) matrix for points (k, 3), vectorised."""
     k = points.shape[0]
-    return (_skew_map(k) @ points.reshape(-1)).reshape(3, 3 * k)
+    return _skew_map(k).dot(points.reshape(-1)).reshape(3, 3 * k)
 
 
 @functools.cache

@@ -108,7 +108,7 @@ class ProposedController(WholeBodyController):
         # J̄ = M⁻¹ Jᵀ Λ with Λ = (J M⁻¹ Jᵀ)⁻¹ = m I for the CoM Jacobian (tested to 1e-8)
         self._jbar = model.solve_M(model.J.T) * model.mass  # (nv, 3)
         jbar_t = self._jbar.T
-        self._jb_b = jbar_t @ uv_b  # J̄ᵀ K_D Jᵀ (3, 3)
+        self._jb_b = jbar_t.dot(uv_b)  # J̄ᵀ K_D Jᵀ (3, 3)
         refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
                               swing=ref.swing, load=ref.load)
         return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": jbar_t, "jbar_uv_B": self._jb_b}
@@ -126,24 +126,24 @@ class ProposedController(WholeBodyController):
         definitions are in :mod:`anchorwbc.certificates` (tests compare the two)."""
         model, lay, kc, e = self.model, ctx.layout, self.config.kappa, self._e
         v, mass, alpha, jac = model.v, model.mass, self.alpha, model.J
-        vmv = float(v @ (model.M @ v))
-        jv = jac @ v
-        ee, jve, ue, jvu = float(e @ e), float(jv @ e), float(u2 @ e), float(jv @ u2)
+        vmv = float(v.dot(model.M.dot(v)))
+        jv = jac.dot(v)
+        ee, jve, ue, jvu = float(e.dot(e)), float(jv.dot(e)), float(u2.dot(e)), float(jv.dot(u2))
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        du = model.M @ x[lay.qdd] + ctx.passive - ctx.uv_a - ctx.uv_B @ u2
-        p_null = float(v @ du)
+        du = model.M.dot(x[lay.qdd]) + ctx.passive - ctx.uv_a - ctx.uv_B.dot(u2)
+        p_null = float(v.dot(du))
         kdv = self.kd * v
-        jkdv_u = float(jac @ kdv @ u2)
+        jkdv_u = float(jac.dot(kdv).dot(u2))
         if self._full:
             residual = du - nullspace_projector_t(jac, ctx.jbar_t) @ x[lay.tau0]
         else:
-            residual = ctx.jbar_t @ du
+            residual = ctx.jbar_t.dot(du)
         # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms: z1ᵀe + z2ᵀu2 with
         # z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv
         cv = model.bias - model.tau_g  # C v
         ot = (-2.0 * ue + alpha * mass * (1.0 + 2.0 * alpha * kc) * jve
-              + alpha * float(e @ (self._jb_b @ u2) - (kdv + cv) @ (self._jbar @ e))
+              + alpha * float(e.dot(self._jb_b.dot(u2)) - (kdv + cv).dot(self._jbar.dot(e)))
               + jkdv_u / kc - alpha * mass * jvu)
         return {
             "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
@@ -152,7 +152,7 @@ class ProposedController(WholeBodyController):
             "H": 0.5 * vmv + kc * ee,  # (10)
             "output_error": float(np.sqrt(ee)),
             "p_null": p_null,
-            "p_int": p_null - float(v @ kdv),
+            "p_int": p_null - float(v.dot(kdv)),
             "supply": jkdv_u - 2.0 * kc * ue,
             "ot": ot,
             "interface_residual": float(np.abs(residual).max()),

@@ -170,7 +170,7 @@ class WholeBodyController:
             self.failures += 1
             self.consecutive_failures += 1
         log = self.finish(ctx, x, result)
-        log.setdefault("tau_sq", float(tau @ tau))
+        log.setdefault("tau_sq", float(tau.dot(tau)))
         t4 = time.perf_counter()
         self.timing.update(model_us=(t1 - t0) * 1e6, assembly_us=(t2 - t1) * 1e6,
                            solve_us=(t3 - t2) * 1e6, step_us=(t4 - t0) * 1e6)

@@ -82,12 +82,12 @@ class _InverseHessian:
             self.dinv = 1.0 / p.h_diag
             r = p.h_rows
             rd = r * self.dinv  # R D⁻¹ (r, n)
-            cap = rd @ r.T
+            cap = rd.dot(r.T)
             cap.flat[:: cap.shape[0] + 1] += 1.0  # K = I + R D⁻¹ Rᵀ
             lk, info = _dpotrf(cap, lower=1)
             if info == 0:
                 self.q = _dtrtrs(lk, rd, lower=1)[0]
-                self.qg = self.q @ g
+                self.qg = self.q.dot(g)
         else:
             self.chol, info = _dpotrf(p.hessian(), lower=1)
             if info == 0:
@@ -98,18 +98,18 @@ class _InverseHessian:
         """(A H⁻¹ Aᵀ, A H⁻¹ g)."""
         if self.structured:
             ad = a * self.dinv
-            qa = self.q @ a.T  # (r, k)
+            qa = self.q.dot(a.T)  # (r, k)
             qat = qa.T
-            return ad @ a.T - qat @ qa, ad @ g - qat @ self.qg
+            return ad.dot(a.T) - qat.dot(qa), ad.dot(g) - qat.dot(self.qg)
         y = self.y = _dtrtrs(self.chol, a.T, lower=1)[0]  # L⁻¹ Aᵀ
         yt = y.T
-        return yt @ y, yt @ self.w
+        return yt.dot(y), yt.dot(self.w)
 
     def solution(self, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """x = −H⁻¹ y for y = g + Aᵀν (after :meth:`quad` of the same A)."""
         if self.structured:
-            return self.q.T @ (self.q @ y) - self.dinv * y
-        return _dtrtrs(self.chol, -(self.w + self.y @ nu), lower=1, trans=1)[0]
+            return self.q.T.dot(self.q.dot(y)) - self.dinv * y
+        return _dtrtrs(self.chol, -(self.w + self.y.dot(nu)), lower=1, trans=1)[0]
 
 
 class ActiveSetWarmStart:
@@ -173,7 +173,7 @@ class ActiveSetWarmStart:
             _, nu, info = _dposv(s, -b - ahg, lower=1)
             if info != 0:
                 return None
-            y = g + a.T @ nu
+            y = g + a.T.dot(nu)
             x = hinv.solution(y, nu)
             verdict = self._verify(p, stack, limits, x, y, b, nu, ws)
             if verdict is None:
@@ -194,15 +194,15 @@ class ActiveSetWarmStart:
         """None when (x, ν) satisfies the KKT conditions of the full problem (within the
         tolerances); otherwise the corrected working set (the same set when only the
         accuracy failed)."""
-        z = stack @ x
+        z = stack.dot(x)
         lower, upper = limits
         excess = np.maximum(z - upper, lower - z)  # > 0 outside [lower, upper]
         excess[ws.index] = -np.inf  # working entries: checked by their residual below
         worst_sign = float((ws.sign * nu).min()) if nu.size else 0.0
         if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
-            stat = p.h_diag * x + p.h_rows.T @ (p.h_rows @ x) + y
+            stat = p.h_diag * x + p.h_rows.T.dot(p.h_rows.dot(x)) + y
         else:
-            stat = p.H @ x + y
+            stat = p.H.dot(x) + y
         if (excess.max() <= self.tol
                 and worst_sign >= -self.dual_rtol * (1.0 + float(np.abs(nu).max()))
                 and float(np.abs(z[ws.index] - b).max()) <= self.tol + self.residual_rtol

@@ -102,7 +102,7 @@ class WholeBodyQP:
             scale[i:i + k] = sw
             i += k
         if terms:  # g −= Σ 2w Aᵀb = Rᵀ (√(2w) b)
-            g -= rows.T @ (scale * np.concatenate([t[3] for t in terms]))
+            g -= rows.T.dot(scale * np.concatenate([t[3] for t in terms]))
         p.h_rows = rows
         key = tuple(diag_terms)
         if key != self._diag_key:  # the diagonal only changes with the identity terms
@@ -120,4 +120,4 @@ class WholeBodyQP:
         if self._tau_rows is None:
             t, t0 = ctx.tau_affine()
             return t @ x + t0
-        return self.problem.C[self._tau_rows] @ x + ctx.passive[lay.nv - lay.nu:]
+        return self.problem.C[self._tau_rows].dot(x) + ctx.passive[lay.nv - lay.nu:]

@@ -57,7 +57,7 @@ class InterfaceConstraint:
             lo[:] = a
         else:
             # J̄ᵀ M = Λ J M⁻¹ M = Λ J (= m J: Λ = m I for the CoM Jacobian, tested)
-            rows[:, lay.qdd] = jbar_t @ ctx.model.M
-            rows[:, lay.u2] = -(jbar_t @ b if ctx.jbar_uv_B is None else ctx.jbar_uv_B)
+            rows[:, lay.qdd] = jbar_t.dot(ctx.model.M)
+            rows[:, lay.u2] = -(jbar_t.dot(b) if ctx.jbar_uv_B is None else ctx.jbar_uv_B)
             np.dot(jbar_t, a - ctx.passive, out=lo)
         hi[:] = lo

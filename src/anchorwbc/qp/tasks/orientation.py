@@ -17,7 +17,7 @@ def rotation_error(r_des: np.ndarray, r: np.ndarray, out: np.ndarray | None = No
     ``out`` (3,) and ``quat`` (4,) may pass scratch buffers (the tasks' hot path does)."""
     quat = np.empty(4) if quat is None else quat
     out = np.empty(3) if out is None else out
-    mujoco.mju_mat2Quat(quat, (r_des @ r.T).reshape(9))
+    mujoco.mju_mat2Quat(quat, r_des.dot(r.T).reshape(9))
     mujoco.mju_quat2Vel(out, quat, 1.0)
     return out
 
