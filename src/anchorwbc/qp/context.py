@@ -63,21 +63,28 @@ class QPContext:
         """[J_c1ᵀ … J_c4ᵀ] (nv, 12): the sole's corner forces -> generalized forces."""
         return self.model.contact_jac[side].T
 
+    def write_dynamics_rows(self, rows: np.ndarray, dofs: slice) -> None:
+        """Write the rows ``dofs`` of (17) in x = [v̇ | … | f]: [M | −Σ J_cᵀ] (the τ and
+        right-hand-side parts are the caller's)."""
+        lay = self.layout
+        rows[:, lay.qdd] = self.model.M[dofs]
+        for side in lay.stance:
+            np.negative(self.contact_jacobian_t(side)[dofs], out=rows[:, lay.foot_forces(side)])
+
     def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
 
         With τ a decision variable T selects it; otherwise τ follows from the actuated rows
         of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f."""
         if self._tau_map is None:
-            lay, model = self.layout, self.model
+            lay = self.layout
             t = np.zeros((lay.nu, lay.n))
             t0 = np.zeros(lay.nu)
             if lay.with_tau:
                 t[:, lay.tau] = np.eye(lay.nu)
             else:
-                t[:, lay.qdd] = model.M[6:]
-                for side in lay.stance:
-                    t[:, lay.foot_forces(side)] = -self.contact_jacobian_t(side)[6:]
-                t0[:] = self.passive[6:]
+                nb = lay.nv - lay.nu
+                self.write_dynamics_rows(t, slice(nb, lay.nv))
+                t0[:] = self.passive[nb:]
             self._tau_map = (t, t0)
         return self._tau_map

@@ -26,12 +26,10 @@ class DynamicsConstraint:
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = False) -> None:
-        lay, model = ctx.layout, ctx.model
+        lay = ctx.layout
         k = rows.shape[0]
-        rows[:, lay.qdd] = model.M[:k]
+        ctx.write_dynamics_rows(rows, slice(0, k))
         if lay.with_tau and first:
             rows[6:, lay.tau] = -np.eye(lay.nu)
-        for side in lay.stance:
-            np.negative(ctx.contact_jacobian_t(side)[:k], out=rows[:, lay.foot_forces(side)])
         np.negative(ctx.passive[:k], out=lo)
         hi[:] = lo

@@ -29,9 +29,7 @@ class TorqueLimits:
         if lay.with_tau:
             return
         nb = lay.nv - lay.nu
-        rows[:, lay.qdd] = model.M[nb:]
-        for side in lay.stance:
-            np.negative(ctx.contact_jacobian_t(side)[nb:], out=rows[:, lay.foot_forces(side)])
+        ctx.write_dynamics_rows(rows, slice(nb, lay.nv))
         t0 = ctx.passive[nb:]
         tau_max = self.scale * model.tau_max
         np.subtract(-tau_max, t0, out=lo)
