@@ -264,6 +264,11 @@ def run_bench(config: BenchConfig, progress: Callable[[str], None] | None = None
     return result
 
 
+def percentile_header(width: int = 24) -> str:
+    """The header of :func:`percentile_row` tables."""
+    return f"  {'[µs]':<{width}}{'median':>10}{'p90':>10}{'p99':>10}"
+
+
 def percentile_row(label: str, p: dict[str, float], width: int = 24) -> str:
     """One printed table row: label, then median, p90 and p99 [µs]."""
     return f"  {label:<{width}}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
@@ -296,7 +301,7 @@ def format_report(result: dict) -> str:
              f"run: default walking plan, control {cfg['control_rate']:g} Hz, world "
              f"{cfg['world_rate']:g} Hz, {cfg['warmup']:g} s warm-up discarded, "
              f"{cfg['seconds']:g} s measured per controller"]
-    header = f"  {'[µs]':<24}{'median':>10}{'p90':>10}{'p99':>10}"
+    header = percentile_header()
     for name, c in result["controllers"].items():
         lines += ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"
                   + (f", FELL: {c['fall_reason']}" if c["fell"] else "") + ")", header,

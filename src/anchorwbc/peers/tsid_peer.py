@@ -640,7 +640,7 @@ def format_comparison(peer: dict) -> list[str]:
     """Printable lines of :func:`compare`'s result."""
     eq, ag, st = peer["equivalence"], peer["agreement"], peer["standard_replay"]
 
-    from anchorwbc.bench import percentile_row  # noqa: PLC0415
+    from anchorwbc.bench import percentile_header, percentile_row  # noqa: PLC0415
 
     def row(label: str, p: dict) -> str:
         return percentile_row(label, p, width=28)
@@ -654,7 +654,7 @@ def format_comparison(peer: dict) -> list[str]:
         f"{eq['kinetic_energy_rel']:.1e}, bias rel {eq['bias_rel']:.1e}, CoM "
         f"{eq['com_abs_m']:.1e} m, frames {eq['frame_pos_abs_m']:.1e} m "
         f"({eq['n_states']} random states)",
-        f"  {'[µs]':<28}{'median':>10}{'p90':>10}{'p99':>10}",
+        percentile_header(28),
         row("ours: standard step", st["step_us"]),
         row("ours: model terms", st["model_us"]),
         row("ours: QP assembly", st["assembly_us"]),
