@@ -20,15 +20,17 @@ import time
 import numpy as np
 
 from anchorwbc.qp.context import QPContext
-from anchorwbc.scenarios.walk import WalkConfig, build_walk
+from anchorwbc.config import Layer, resolve_command
+from anchorwbc.scenarios.walk import build_walk
 
 WARMUP, STEPS = 500, 3000
 
 
 def record(name: str) -> tuple[object, list]:
     """(controller, states): a closed-loop walk's (q, v, t, reference) per control step."""
-    world, ctrl, *_, reference = build_walk(
-        WalkConfig(controller=name, control_rate=1000.0, world_rate=1000.0))
+    tree = resolve_command("walk", [name], [
+        Layer("profile", {"controllers": {name: {"control_rate": 1000.0}}})])
+    world, ctrl, *_, reference = build_walk(tree)
     state = world.state()
     ctrl.reset(state.q, state.v, state.t)
     states = []

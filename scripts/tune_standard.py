@@ -38,8 +38,8 @@ def step_response(controller_name: str, **config) -> dict[int, tuple[float, floa
     """{axis: (rise time 10-90 % [s], overshoot [fraction])} for the stepped axes."""
     desc = valkyrie()
     world = World(desc)
-    kwargs = {"config": StandardConfig(**config)} if config else {}
-    ctrl = make_controller(controller_name, NominalModel(desc), **kwargs)
+    ccfg = StandardConfig(**config) if config else None
+    ctrl = make_controller(controller_name, NominalModel(desc), ccfg)
     start = world.com()
     target = start + STEP
 

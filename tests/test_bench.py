@@ -25,7 +25,7 @@ def _finite_positive(p: dict) -> bool:
 
 @pytest.fixture(scope="module")
 def short_result() -> dict:
-    return bench.run_bench(bench.BenchConfig(seconds=0.3, warmup=0.05))
+    return bench.run_bench(bench.bench_tree(seconds=0.3, warmup=0.05))
 
 
 def test_short_bench_has_documented_shape(short_result):
@@ -122,8 +122,8 @@ def test_tsid_standing_solution_satisfies_dynamics(desc, model):
 
 @needs_tsid
 def test_peer_bench_shape():
-    result = bench.run_bench(bench.BenchConfig(seconds=0.1, warmup=0.0,
-                                               controllers=("standard",), peer="tsid"))
+    result = bench.run_bench(bench.bench_tree(("standard",), seconds=0.1, warmup=0.0),
+                             peer="tsid")
     peer = json.loads(json.dumps(result))["peer"]["tsid"]
     assert _finite_positive(peer["step_us"])
     assert math.isfinite(peer["ratio_standard_over_tsid"]) and peer["ratio_standard_over_tsid"] > 0

@@ -1,11 +1,12 @@
 """Timing benchmark of the whole-body controllers (``anchorwbc bench``).
 
-For each controller the default walking plan (:func:`anchorwbc.scenarios.walk.build_walk`)
-is run closed loop with the QP at 1 kHz and the world at 1 kHz.  The first ``warmup``
-seconds of simulated time (default 0.5 s: imports, first QP builds, caches) are run but
-discarded; the next ``seconds`` (default 6 s = 6000 control steps, enough for stable p99
-figures: the p99 then rests on 60 samples) are measured.  Per control step we record the
-controller's own split (``controller.timing``: ``model_us``, ``assembly_us``,
+For each controller the walking plan of the tree's gait (default: the default plan,
+:func:`anchorwbc.scenarios.walk.build_walk`) is run closed loop with the QP at 1 kHz (the
+bench's own default of ``controllers.<name>.control_rate``) and the world at 1 kHz.  The
+first ``warmup`` seconds of simulated time (default 0.5 s: imports, first QP builds,
+caches) are run but discarded; the next ``seconds`` (default 6 s = 6000 control steps,
+enough for stable p99 figures: the p99 then rests on 60 samples) are measured.  Per control
+step we record the controller's own split (``controller.timing``: ``model_us``, ``assembly_us``,
 ``solve_us``, ``step_us``), the wall time of the world step (``world.step(tau, 1)``) and of
 the planner reference, and derive
 
@@ -30,14 +31,16 @@ import gc
 import os
 import platform
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from anchorwbc.config.tree import Layer, RunConfig
+from anchorwbc.config.types import NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference
 from anchorwbc.experiments.store import collect_versions
-from anchorwbc.scenarios.walk import WalkConfig, build_walk
+from anchorwbc.scenarios.walk import WalkOptions, build_walk
 from anchorwbc.simulation import FallCriteria, fall_reason
 
 PHASES = ("model_us", "assembly_us", "solve_us", "step_us")
@@ -45,24 +48,27 @@ VERSION_PACKAGES = ("numpy", "scipy", "mujoco", "daqp", "proxsuite", "anchorwbc"
                     "libtsid", "pin", "eiquadprog")
 
 
+PEERS = ("tsid",)
+
+
 @dataclass
-class BenchConfig:
-    """What ``anchorwbc bench`` runs (see module docstring)."""
+class BenchOptions:
+    """What ``anchorwbc bench`` measures (section ``scenario`` of its tree).  The rates are
+    the tree's: ``controllers.<name>.control_rate`` (the bench's own default: 1 kHz) and
+    ``world.rate``."""
 
-    controllers: tuple[str, ...] = ("proposed", "standard")
-    seconds: float = 6.0  # measured simulated time per controller [s]
-    warmup: float = 0.5  # discarded simulated time before measuring [s]
-    control_rate: float = 1000.0  # Hz
-    world_rate: float = 1000.0  # Hz
-    peer: str | None = None  # "tsid" or None
+    seconds: Positive = 6.0  # measured simulated time per controller [s]
+    warmup: NonNegative = 0.5  # discarded simulated time before measuring [s]
 
-    def validate(self) -> None:
-        if self.seconds <= 0 or self.warmup < 0:
-            raise ValueError("seconds must be positive and warmup non-negative")
-        if not self.controllers:
-            raise ValueError("at least one controller is needed")
-        if self.peer not in (None, "tsid"):
-            raise ValueError(f"unknown peer {self.peer!r}; the only peer is 'tsid'")
+
+def bench_tree(controllers: Sequence[str] = ("proposed", "standard"),
+               layers: Sequence[Layer] = (), **options: float) -> RunConfig:
+    """The benchmark's resolved tree (Python API; ``options`` are :class:`BenchOptions`
+    fields, e.g. ``bench_tree(seconds=0.3)``)."""
+    from anchorwbc.config import resolve_command  # noqa: PLC0415
+
+    extra = [Layer("bench options", {"scenario": options})] if options else []
+    return resolve_command("bench", list(controllers), [*layers, *extra])
 
 
 @dataclass
@@ -105,17 +111,17 @@ def percentiles(x: np.ndarray) -> dict[str, float]:
     return {"median": float(med), "p90": float(p90), "p99": float(p99)}
 
 
-def run_controller(name: str, config: BenchConfig, record: bool = False,
+def run_controller(name: str, config: RunConfig, record: bool = False,
                    progress: Callable[[str], None] | None = None) -> ControllerRun:
-    """Closed-loop run of one controller on the default walking plan, timed per step."""
-    walk = WalkConfig(controller=name, control_rate=config.control_rate,
-                      world_rate=config.world_rate)
+    """Closed-loop run of one controller of the tree on its walking plan, timed per step."""
+    walk = replace(config.for_controller(name), scenario=WalkOptions())
+    options: BenchOptions = config.scenario
     world, controller, _plan, _lip, _gait, reference = build_walk(walk)
     dt_world = float(world.model.opt.timestep)
     substeps = max(1, int(round(controller.control_dt / dt_world)))
     dt_control = substeps * dt_world
-    n_warm = int(round(config.warmup / dt_control))
-    n_meas = int(round(config.seconds / dt_control))
+    n_warm = int(round(options.warmup / dt_control))
+    n_meas = int(round(options.seconds / dt_control))
     state = world.state()
     controller.reset(state.q, state.v, state.t)
     keys = (*PHASES, "world_step_us", "state_us", "reference_us", "loop_us")
@@ -226,40 +232,43 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
-def run_bench(config: BenchConfig, progress: Callable[[str], None] | None = None) -> dict:
-    """Run the benchmark; returns the JSON-ready result.
+def run_bench(config: RunConfig, peer: str | None = None,
+              progress: Callable[[str], None] | None = None) -> dict:
+    """Run the benchmark of a resolved tree (:func:`bench_tree`); returns the JSON-ready
+    result.
 
-    Shape: ``{"machine": {...}, "versions": {...}, "config": {...}, "controllers": {name:
-    {"step_us": {"median", "p90", "p99"}, "solve_us": ..., "model_us": ...,
+    Shape: ``{"machine": {...}, "versions": {...}, "config": {the tree}, "controllers":
+    {name: {"step_us": {"median", "p90", "p99"}, "solve_us": ..., "model_us": ...,
     "assembly_us": ..., "world_step_us": ..., "glue_us": ..., "realtime_factor_1khz": ...,
     ...}}, "peer": {"tsid": {"step_us": ..., "ratio_standard_over_tsid": ..., ...}}}`` (the
-    ``peer`` entry only with ``peer="tsid"``).  Raises
+    ``peer`` entry only with ``peer="tsid"``, which replays the ``standard`` controller's
+    states with its section of the tree).  Raises
     :class:`~anchorwbc.peers.PeerUnavailable` before running anything when the peer is
     requested but not installed."""
-    config.validate()
+    if peer not in (None, *PEERS):
+        raise ValueError(f"unknown peer {peer!r}; peers: {', '.join(PEERS)}")
     peer_mod = None
-    if config.peer == "tsid":
+    if peer == "tsid":
         from anchorwbc.peers import tsid_peer  # noqa: PLC0415
 
         tsid_peer.require()
         peer_mod = tsid_peer
     result: dict = {"machine": machine_info(), "versions": package_versions(),
-                    "config": {"seconds": config.seconds, "warmup": config.warmup,
-                               "control_rate": config.control_rate,
-                               "world_rate": config.world_rate,
-                               "controllers": list(config.controllers)},
-                    "controllers": {}}
+                    "config": config.to_dict(), "controllers": {}}
     runs: dict[str, ControllerRun] = {}
-    for name in config.controllers:
+    for name in config.controller_names:
         record = peer_mod is not None and name == "standard"
         gc.collect()
         runs[name] = run_controller(name, config, record=record, progress=progress)
         result["controllers"][name] = controller_summary(runs[name])
     if peer_mod is not None:
+        standard = config if "standard" in runs else bench_tree(
+            ("standard",), [Layer("bench tree", {k: v for k, v in config.to_dict().items()
+                                                 if k != "controllers"})])
         states = runs["standard"].states if "standard" in runs else run_controller(
-            "standard", config, record=True, progress=progress).states
+            "standard", standard, record=True, progress=progress).states
         gc.collect()
-        result["peer"] = {"tsid": peer_mod.compare(states, config.control_rate,
+        result["peer"] = {"tsid": peer_mod.compare(states, standard.controllers["standard"],
                                                    progress=progress)}
     return result
 
@@ -287,6 +296,7 @@ def _warm_start_line(counts: dict[str, int]) -> list[str]:
 def format_report(result: dict) -> str:
     """Human-readable tables of :func:`run_bench`'s result."""
     m, cfg = result["machine"], result["config"]
+    rates = sorted({c["control_rate"] for c in cfg["controllers"].values()})
     lines = [f"machine: {m['cpu']}, {m['logical_cores']} logical cores "
              f"({m['physical_cores']} physical, {m['usable_cores']} usable), "
              f"Python {m['python']}, {m['platform']}"
@@ -298,9 +308,9 @@ def format_report(result: dict) -> str:
                 if m["load_average"] else ""),
              "versions: " + ", ".join(f"{k} {v}" for k, v in result["versions"].items()
                                       if v is not None),
-             f"run: default walking plan, control {cfg['control_rate']:g} Hz, world "
-             f"{cfg['world_rate']:g} Hz, {cfg['warmup']:g} s warm-up discarded, "
-             f"{cfg['seconds']:g} s measured per controller"]
+             f"run: walking plan of the tree, control {'/'.join(f'{r:g}' for r in rates)} Hz, "
+             f"world {cfg['world']['rate']:g} Hz, {cfg['scenario']['warmup']:g} s warm-up "
+             f"discarded, {cfg['scenario']['seconds']:g} s measured per controller"]
     header = percentile_header()
     for name, c in result["controllers"].items():
         lines += ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"

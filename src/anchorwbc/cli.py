@@ -1,4 +1,11 @@
-"""Command-line interface: ``anchorwbc <command> [options]``."""
+"""Command-line interface: ``anchorwbc <command> [options]``.
+
+Every command that runs something (``stand``, ``walk``, ``campaign``, ``reproduce``,
+``bench``) resolves its configuration tree (:mod:`anchorwbc.config`) from the defaults,
+``--config FILE.yaml``, its flags and ``--set PATH=VALUE`` and validates it before anything
+runs; ``anchorwbc config show COMMAND`` prints that tree.  Invalid input: exit 2 and one
+line on stderr.
+"""
 
 from __future__ import annotations
 
@@ -9,19 +16,13 @@ import sys
 import time
 from collections.abc import Sequence
 
-
-def _add_controller_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("controller")
-    g.add_argument("--control-rate", type=float, default=200.0, help="QP rate [Hz] (200)")
-    g.add_argument("--world-rate", type=float, default=1000.0, help="simulation rate [Hz] (1000)")
-    g.add_argument("--kappa", type=float, default=5000.0, help="κ of interface (8) (5000)")
-    g.add_argument("--kd", type=float, default=1000.0, help="K_D = kd·I of (8) (1000)")
-    g.add_argument("--lip-gain", type=float, default=-15.0,
-                   help="K = lip_gain·I of interface (4), must be negative (-15)")
-    g.add_argument("--solver", choices=["daqp", "proxqp"], default="daqp")
-    g.add_argument("--formulation", choices=["reduced", "full"], default="reduced",
-                   help="constraint (18): 3-row reduced form (default) or the paper's full form")
-    g.add_argument("--mu", type=float, default=0.7, help="friction coefficient in the QP (0.7)")
+from anchorwbc.config.flags import (
+    Alias,
+    add_controller_flags,
+    add_tree_options,
+    default_of,
+    user_layers,
+)
 
 
 def _add_media_options(p: argparse.ArgumentParser) -> None:
@@ -39,21 +40,6 @@ def _media(args: argparse.Namespace):
     return media if media.active else None
 
 
-def _controller_config(args: argparse.Namespace):
-    """The chosen controller's configuration from the command line: the shared options
-    (rate, solver, μ) for every controller, the interface options for ``proposed``; None
-    for a third-party controller (its defaults)."""
-    from anchorwbc.controllers import ProposedConfig, StandardConfig  # noqa: PLC0415
-
-    shared = {"control_rate": args.control_rate, "solver": args.solver, "mu": args.mu}
-    if args.controller == "proposed":
-        return ProposedConfig(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
-                              formulation=args.formulation, **shared)
-    if args.controller == "standard":
-        return StandardConfig(**shared)
-    return None
-
-
 def _run_and_report(run_fn, config, write_outputs, args: argparse.Namespace) -> int:
     """Run a scenario with the media options, write its outputs, print the summary."""
     t0 = time.perf_counter()
@@ -66,53 +52,84 @@ def _run_and_report(run_fn, config, write_outputs, args: argparse.Namespace) -> 
     return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
 
 
-def _cmd_stand(args: argparse.Namespace) -> int:
-    from anchorwbc.scenarios.stand import StandConfig, run_stand, write_outputs  # noqa: PLC0415
+# ------------------------------------------------------------------------------ trees
+STAND_ALIASES = [Alias("seconds", "scenario", "seconds"),
+                 Alias("reference", "scenario", "reference"),
+                 Alias("transition", "scenario", "transition_s"),
+                 Alias("target", "scenario", "target")]
+GAIT_FIELDS = ("n_steps", "step_length", "step_width", "single_support", "double_support",
+               "apex_height", "com_height")
+WALK_ALIASES = [*(Alias(f, "gait", f) for f in GAIT_FIELDS),
+                Alias("seconds", "scenario", "seconds"),
+                Alias("turn", "scenario", "turn_per_step", math.radians),
+                Alias("plan", "scenario", "plan_file"),
+                Alias("early_touchdown", "scenario", "early_touchdown")]
+BENCH_ALIASES = [Alias("seconds", "scenario", "seconds"), Alias("warmup", "scenario", "warmup")]
 
-    config = StandConfig(seconds=args.seconds, reference=args.reference,
-                         transition_s=args.transition, world_rate=args.world_rate,
-                         target=tuple(args.target), controller=args.controller,
-                         controller_config=_controller_config(args))
-    print(f"anchorwbc stand: {args.controller} controller, {args.seconds:g} s, reference "
-          f"{args.reference}, target {list(args.target)} m (feet frame)", file=sys.stderr)
-    return _run_and_report(run_stand, config, write_outputs, args)
+
+def _controllers(args: argparse.Namespace) -> list[str]:
+    if getattr(args, "controllers", None):
+        return [c.strip() for c in args.controllers.split(",") if c.strip()]
+    return [getattr(args, "controller", None) or "proposed"]
+
+
+def _tree(args: argparse.Namespace, command: str):
+    """The resolved tree of ``command`` from the parsed arguments (validated)."""
+    from anchorwbc.config import gait_preset_layer, resolve_command  # noqa: PLC0415
+
+    controllers = _controllers(args)
+    aliases: list[Alias] = list(getattr(args, "aliases", []))
+    presets = [gait_preset_layer(args.preset)] if getattr(args, "preset", None) else []
+    scenario = getattr(args, "scenario", None) if command == "campaign" else None
+    bare = "scenario" if command == "campaign" else None
+    layers = user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+    if command == "campaign" and scenario is None:
+        from anchorwbc.config import ConfigError  # noqa: PLC0415
+
+        raise ConfigError("config show campaign needs a scenario, e.g. "
+                          "`anchorwbc config show campaign push`")
+    return resolve_command(command, controllers, layers, scenario=scenario)
+
+
+# ------------------------------------------------------------------------------ commands
+def _cmd_stand(args: argparse.Namespace) -> int:
+    from anchorwbc.scenarios.stand import run_stand, write_outputs  # noqa: PLC0415
+
+    tree = _tree(args, "stand")
+    name, _ = tree.only_controller()
+    opts = tree.scenario
+    print(f"anchorwbc stand: {name} controller, {opts.seconds:g} s, reference "
+          f"{opts.reference}, target {opts.target and list(opts.target)} m (feet frame)",
+          file=sys.stderr)
+    return _run_and_report(run_stand, tree, write_outputs, args)
 
 
 def _cmd_walk(args: argparse.Namespace) -> int:
-    from dataclasses import replace  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import run_walk, write_outputs  # noqa: PLC0415
 
-    from anchorwbc.scenarios.walk import PRESETS, WalkConfig, run_walk, write_outputs  # noqa
-
-    gait = PRESETS[args.preset]
-    overrides = {k: getattr(args, k) for k in ("n_steps", "step_length", "step_width",
-                                               "single_support", "double_support",
-                                               "apex_height", "com_height")
-                 if getattr(args, k) is not None}
-    gait = replace(gait, **overrides)
-    config = WalkConfig(controller=args.controller, gait=gait, seconds=args.seconds,
-                        world_rate=args.world_rate, control_rate=args.control_rate,
-                        early_touchdown=args.early_touchdown,
-                        controller_config=_controller_config(args),
-                        turn_per_step=math.radians(args.turn), plan_file=args.plan)
-    print(f"anchorwbc walk: {args.controller} controller, {gait.n_steps} steps of "
+    tree = _tree(args, "walk")
+    name, _ = tree.only_controller()
+    gait = tree.gait
+    print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
           f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
-    return _run_and_report(run_walk, config, write_outputs, args)
+    return _run_and_report(run_walk, tree, write_outputs, args)
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from anchorwbc.experiments.campaign import (  # noqa: PLC0415
         format_summary,
-        parse_overrides,
         run_scenario_campaign,
+        validate_request,
     )
     from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
 
-    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    controllers = _controllers(args)
+    validate_request(args.scenario, args.trials, controllers, args.workers, args.backend)
+    tree = _tree(args, "campaign")
     try:
         summary = run_scenario_campaign(
             args.scenario, args.trials, controllers, args.seed, args.workers, args.backend,
-            args.db, ray_address=args.ray_address, overrides=parse_overrides(args.set),
-            progress=not args.no_progress)
+            args.db, ray_address=args.ray_address, progress=not args.no_progress, tree=tree)
     except CampaignInterrupted as exc:
         print(format_summary(args.scenario, exc.summary, args.db), file=sys.stderr)
         return 130
@@ -138,11 +155,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    layers = user_layers(args)
     t0 = time.perf_counter()
     try:
         path = reproduce(args.out, workers=args.workers, quick=args.quick, seed=args.seed,
                          backend=args.backend, ray_address=args.ray_address,
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, layers=layers)
     except CampaignInterrupted:
         print(f"interrupted after {time.perf_counter() - t0:.0f} s; re-run the same command "
               "to resume", file=sys.stderr)
@@ -151,6 +169,74 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from anchorwbc.bench import format_report, run_bench  # noqa: PLC0415
+    from anchorwbc.config import strict_json  # noqa: PLC0415
+    from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
+
+    tree = _tree(args, "bench")
+    opts = tree.scenario
+    rates = "/".join(f"{c.control_rate:g}" for c in tree.controllers.values())
+    print(f"anchorwbc bench: {', '.join(tree.controller_names)} at {rates} Hz, "
+          f"{opts.warmup:g} s warm-up + {opts.seconds:g} s measured each"
+          + (f", peer {args.peer}" if args.peer else ""), file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        result = run_bench(tree, peer=args.peer,
+                           progress=lambda msg: print(f"  {msg}", file=sys.stderr))
+    except PeerUnavailable as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+    print(format_report(result))
+    if args.json:
+        from pathlib import Path  # noqa: PLC0415
+
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(strict_json(result), indent=2, allow_nan=False) + "\n",
+                        encoding="utf-8")
+        print(f"wrote {path}", file=sys.stderr)
+    print(f"wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _cmd_config_show(args: argparse.Namespace) -> int:
+    from anchorwbc.config import COMMANDS, ConfigError  # noqa: PLC0415
+
+    command, scenario = args.target_command, args.scenario
+    if command not in COMMANDS:
+        from anchorwbc.experiments.scenarios import SCENARIOS  # noqa: PLC0415
+
+        if command not in SCENARIOS:
+            raise ConfigError(f"config show {command}: unknown command; choose one of "
+                              f"{', '.join(COMMANDS)} or a campaign scenario "
+                              f"({', '.join(SCENARIOS)})")
+        command, scenario = "campaign", command
+    aliases = {"stand": STAND_ALIASES, "walk": WALK_ALIASES, "bench": BENCH_ALIASES}
+    args.aliases = aliases.get(command, [])
+    if command in ("stand", "walk"):
+        args.aliases = [*args.aliases, *_controller_flag_aliases()]
+    args.scenario = scenario
+    if command in ("campaign", "bench", "reproduce") and not args.controllers:
+        args.controllers = ",".join(_default_controllers(command))
+    sys.stdout.write(_tree(args, command).to_yaml())
+    return 0
+
+
+def _controller_flag_aliases() -> list[Alias]:
+    from anchorwbc.config.flags import controller_aliases  # noqa: PLC0415
+
+    return [*controller_aliases(), Alias("world_rate", "world", "rate")]
+
+
+def _default_controllers(command: str) -> tuple[str, ...]:
+    """The controllers a command runs when none are named (campaign, bench, reproduce)."""
+    from anchorwbc.experiments.campaign import DEFAULT_CONTROLLERS  # noqa: PLC0415
+
+    return DEFAULT_CONTROLLERS
+
+
+# ------------------------------------------------------------------------------ parsers
 def _add_backend_options(p: argparse.ArgumentParser, workers: int) -> None:
     p.add_argument("--workers", type=int, default=workers,
                    help=f"worker processes / Ray tasks in flight ({workers})")
@@ -170,10 +256,9 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
                       help="comma-separated controllers (proposed,standard)")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
     camp.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
-    camp.add_argument("--set", action="append", metavar="KEY=VALUE",
-                      help="scenario option override (JSON value), repeatable")
+    add_tree_options(camp)
     _add_backend_options(camp, workers=1)
-    camp.set_defaults(func=_cmd_campaign)
+    camp.set_defaults(func=_cmd_campaign, aliases=[])
 
     rep = sub.add_parser("report", help="write report.md and figures from a result file")
     rep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
@@ -186,52 +271,120 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     repro.add_argument("--quick", action="store_true",
                        help="smoke run: 4 trials per Table II scenario, 6 noise trials")
     repro.add_argument("--seed", type=int, default=2021, help="campaign seed (2021)")
+    add_tree_options(repro)
     _add_backend_options(repro, workers=2)
     repro.set_defaults(func=_cmd_reproduce)
 
 
-def _cmd_bench(args: argparse.Namespace) -> int:
-    from anchorwbc.bench import BenchConfig, format_report, run_bench  # noqa: PLC0415
-    from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
-
-    controllers = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
-    config = BenchConfig(controllers=controllers, seconds=args.seconds, warmup=args.warmup,
-                         peer=args.peer)
-    print(f"anchorwbc bench: {', '.join(controllers)} at 1 kHz, {args.warmup:g} s warm-up + "
-          f"{args.seconds:g} s measured each" + (f", peer {args.peer}" if args.peer else ""),
-          file=sys.stderr)
-    t0 = time.perf_counter()
-    try:
-        result = run_bench(config, progress=lambda msg: print(f"  {msg}", file=sys.stderr))
-    except PeerUnavailable as exc:
-        print(f"anchorwbc: error: {exc}", file=sys.stderr)
-        return 2
-    print(format_report(result))
-    if args.json:
-        from pathlib import Path  # noqa: PLC0415
-
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-        print(f"wrote {path}", file=sys.stderr)
-    print(f"wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return 0
-
-
 def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
+    from anchorwbc.bench import BenchOptions  # noqa: PLC0415
+
     bench = sub.add_parser("bench", help="time the controllers' hot path closed loop at 1 kHz "
                                          "(optionally against TSID); see docs/performance.md")
     bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     bench.add_argument("--peer", choices=["tsid"], default=None,
                        help="replay the standard controller's states through the same QP in "
                             "TSID (needs pip install -e .[peers])")
-    bench.add_argument("--seconds", type=float, default=6.0,
-                       help="measured simulated time per controller [s] (6 = 6000 steps)")
-    bench.add_argument("--warmup", type=float, default=0.5,
-                       help="discarded simulated warm-up per controller [s] (0.5)")
+    bench.add_argument("--seconds", type=float,
+                       help="measured simulated time per controller [s] "
+                            f"({default_of(BenchOptions, 'seconds'):g} = 6000 steps)")
+    bench.add_argument("--warmup", type=float,
+                       help="discarded simulated warm-up per controller [s] "
+                            f"({default_of(BenchOptions, 'warmup'):g})")
     bench.add_argument("--controllers", default="proposed,standard",
                        help="comma-separated controllers (proposed,standard)")
-    bench.set_defaults(func=_cmd_bench)
+    add_tree_options(bench)
+    bench.set_defaults(func=_cmd_bench, aliases=BENCH_ALIASES)
+
+
+def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
+    from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
+
+    stand = sub.add_parser("stand", help="standing CoM regulation (paper Fig. 3)")
+    d = StandOptions
+    stand.add_argument("--seconds", type=float,
+                       help=f"duration [s] ({default_of(d, 'seconds'):g})")
+    stand.add_argument("--out", default="out/stand", help="output directory (out/stand)")
+    stand.add_argument("--reference", choices=["smooth", "step"],
+                       help="LIP reference: minimum-jerk transition or the paper's step "
+                            f"({default_of(d, 'reference')})")
+    stand.add_argument("--transition", type=float,
+                       help="duration of the smooth transition [s] "
+                            f"({default_of(d, 'transition_s'):g})")
+    stand.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                       help="CoM target in the feet frame [m] "
+                            f"({' '.join(f'{x:g}' for x in default_of(d, 'target'))})")
+    stand.add_argument("--controller", default="proposed",
+                       help="registered controller: proposed (default), standard, ...")
+    stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    aliases = add_controller_flags(stand)
+    add_tree_options(stand)
+    _add_media_options(stand)
+    stand.set_defaults(func=_cmd_stand, aliases=[*STAND_ALIASES, *aliases])
+
+
+def _add_walk_parser(sub: argparse._SubParsersAction) -> None:
+    from anchorwbc.scenarios.walk import PRESETS, GaitParams  # noqa: PLC0415
+
+    walk = sub.add_parser("walk", help="walk a footstep plan tracked through the LIP template")
+    walk.add_argument("--controller", default="proposed",
+                      help="registered controller: proposed (default), standard, ...")
+    walk.add_argument("--preset", choices=list(PRESETS), default=None,
+                      help="gait preset: default (8 x 0.5 m, 1 s + 1 s) or fast (0.4 m, "
+                           "0.8+0.2 s); a layer under --config/--set")
+    g = GaitParams
+    walk.add_argument("--n-steps", type=int, dest="n_steps",
+                      help=f"number of steps ({default_of(g, 'n_steps')})")
+    walk.add_argument("--step-length", type=float,
+                      help=f"swing-foot travel per step [m] ({default_of(g, 'step_length'):g})")
+    walk.add_argument("--step-width", type=float,
+                      help=f"lateral foot spacing [m] ({default_of(g, 'step_width'):g})")
+    walk.add_argument("--single-support", type=float,
+                      help=f"single-support time [s] ({default_of(g, 'single_support'):g})")
+    walk.add_argument("--double-support", type=float,
+                      help=f"double-support time [s] ({default_of(g, 'double_support'):g})")
+    walk.add_argument("--apex-height", type=float,
+                      help=f"swing apex height [m] ({default_of(g, 'apex_height'):g})")
+    walk.add_argument("--com-height", type=float,
+                      help=f"LIP CoM height [m] ({default_of(g, 'com_height'):g})")
+    walk.add_argument("--seconds", type=float, default=None,
+                      help="duration [s] (default: the whole plan)")
+    walk.add_argument("--turn", type=float, default=None,
+                      help="heading change per step [deg] for curved walking (0); sets "
+                           "scenario.turn_per_step [rad]")
+    walk.add_argument("--plan", metavar="PLAN.json",
+                      help="walk a footstep plan from a JSON file (schema: "
+                           "anchorwbc.planning.footsteps) instead of the generated one")
+    walk.add_argument("--early-touchdown", action="store_const", const=True, default=None,
+                      help="switch a swing foot to stance when it touches down early")
+    walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
+    walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    aliases = add_controller_flags(walk)
+    add_tree_options(walk)
+    _add_media_options(walk)
+    walk.set_defaults(func=_cmd_walk, aliases=[*WALK_ALIASES, *aliases])
+
+
+def _add_config_parser(sub: argparse._SubParsersAction) -> None:
+    cfg = sub.add_parser("config", help="the configuration tree: `config show COMMAND` prints "
+                                        "the resolved tree as YAML")
+    csub = cfg.add_subparsers(dest="config_command", required=True)
+    show = csub.add_parser("show", help="print the resolved tree of a command as YAML")
+    show.add_argument("target_command", metavar="COMMAND",
+                      help="stand, walk, bench, reproduce, campaign SCENARIO (or a campaign "
+                           "scenario's name)")
+    show.add_argument("scenario", nargs="?", default=None,
+                      help="the campaign scenario (with COMMAND campaign)")
+    show.add_argument("--controller", default=None, help="the controller of stand/walk")
+    show.add_argument("--controllers", default=None,
+                      help="comma-separated controllers (campaign, bench, reproduce)")
+    show.add_argument("--preset", default=None, help="walk: gait preset")
+    for flag in ("--control-rate", "--world-rate", "--kappa", "--kd", "--lip-gain", "--mu"):
+        show.add_argument(flag, type=float, help=argparse.SUPPRESS)
+    for flag in ("--solver", "--formulation", "--reference", "--plan"):
+        show.add_argument(flag, help=argparse.SUPPRESS)
+    add_tree_options(show)
+    show.set_defaults(func=_cmd_config_show)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -240,50 +393,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Template-based whole-body control with approximate-simulation guarantees "
                     "(Kurtz, Wensing, Lin, RA-L 2021).")
     sub = parser.add_subparsers(dest="command", required=True)
-    stand = sub.add_parser("stand", help="standing CoM regulation (paper Fig. 3)")
-    stand.add_argument("--seconds", type=float, default=4.0, help="duration [s] (4)")
-    stand.add_argument("--out", default="out/stand", help="output directory (out/stand)")
-    stand.add_argument("--reference", choices=["smooth", "step"], default="smooth",
-                       help="LIP reference: minimum-jerk transition (default) or the paper's step")
-    stand.add_argument("--transition", type=float, default=1.0,
-                       help="duration of the smooth transition [s] (1)")
-    stand.add_argument("--target", type=float, nargs=3, default=[-0.01, 0.05, 0.85],
-                       metavar=("X", "Y", "Z"), help="CoM target in the feet frame [m]")
-    stand.add_argument("--controller", default="proposed",
-                       help="registered controller: proposed (default) or standard")
-    stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
-    _add_controller_options(stand)
-    _add_media_options(stand)
-    stand.set_defaults(func=_cmd_stand)
-
-    walk = sub.add_parser("walk", help="walk a footstep plan tracked through the LIP template")
-    walk.add_argument("--controller", default="proposed",
-                      help="registered controller: proposed (default) or standard")
-    walk.add_argument("--preset", choices=["default", "fast"], default="default",
-                      help="gait preset: default (8 x 0.5 m, 1 s + 1 s) or fast (0.4 m, 0.8+0.2 s)")
-    walk.add_argument("--n-steps", type=int, dest="n_steps")
-    walk.add_argument("--step-length", type=float, help="swing-foot travel per step [m]")
-    walk.add_argument("--step-width", type=float, help="lateral foot spacing [m]")
-    walk.add_argument("--single-support", type=float, help="single-support time [s]")
-    walk.add_argument("--double-support", type=float, help="double-support time [s]")
-    walk.add_argument("--apex-height", type=float, help="swing apex height [m]")
-    walk.add_argument("--com-height", type=float, help="LIP CoM height [m]")
-    walk.add_argument("--seconds", type=float, default=None,
-                      help="duration [s] (default: the whole plan)")
-    walk.add_argument("--turn", type=float, default=0.0,
-                      help="heading change per step [deg] for curved walking (0)")
-    walk.add_argument("--plan", metavar="PLAN.json",
-                      help="walk a footstep plan from a JSON file (schema: "
-                           "anchorwbc.planning.footsteps) instead of the generated one")
-    walk.add_argument("--early-touchdown", action="store_true",
-                      help="switch a swing foot to stance when it touches down early")
-    walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
-    walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
-    _add_controller_options(walk)
-    _add_media_options(walk)
-    walk.set_defaults(func=_cmd_walk)
+    _add_stand_parser(sub)
+    _add_walk_parser(sub)
     _add_experiment_parsers(sub)
     _add_bench_parser(sub)
+    _add_config_parser(sub)
     return parser
 
 

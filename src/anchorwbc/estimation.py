@@ -11,11 +11,35 @@ drawn from the estimator's own seeded generator, once per control step.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Literal
 
 import mujoco
 import numpy as np
 
+from anchorwbc.config.types import NonNegative, NonNegativeInt
 from anchorwbc.world import RobotState
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """What the controller sees (section ``estimator`` of the configuration tree).
+
+    ``kind``: ``perfect`` (the true state) or ``noisy`` (:class:`NoisyEstimator` with the
+    standard deviations ``sigma_p`` [m], ``sigma_r`` [rad], ``sigma_v`` [m/s] and its own
+    generator seeded with ``seed``)."""
+
+    kind: Literal["perfect", "noisy"] = "perfect"
+    sigma_p: NonNegative = 0.0  # m
+    sigma_r: NonNegative = 0.0  # rad
+    sigma_v: NonNegative = 0.0  # m/s
+    seed: NonNegativeInt = 0
+
+
+def make_estimator(config: EstimatorConfig) -> NoisyEstimator | None:
+    """The estimator of ``config``; None for the perfect one (the true state passes)."""
+    if config.kind == "perfect":
+        return None
+    return NoisyEstimator(config.sigma_p, config.sigma_r, config.sigma_v, seed=config.seed)
 
 
 class PerfectEstimator:

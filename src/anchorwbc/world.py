@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from anchorwbc.config.types import NonNegative, Positive, UnitInterval
 from anchorwbc.robots.description import SIDES, RobotDescription
 from anchorwbc.robots.mjcf import ContactParams, TerrainBox, build_model, nominal_qpos
 
@@ -30,8 +31,8 @@ class Push:
     applied at the body's centre of mass."""
 
     force: tuple[float, float, float]
-    start: float
-    duration: float
+    start: NonNegative
+    duration: NonNegative
     body: str = "torso"
 
     def active(self, t: float) -> bool:
@@ -40,19 +41,34 @@ class Push:
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """Settings of the simulated world (all disturbances live here, never in the controller).
+    """Settings of the simulated world (section ``world`` of the configuration tree; all
+    disturbances live here, never in the controller).
 
-    ``link_masses`` replaces the masses [kg] of the named links in the *true* model (their
-    rotational inertias are scaled by the same factor, i.e. the density changes); the
-    controller keeps its nominal model.  ``terrain`` adds fixed boxes on the ground;
-    ``pushes`` are external forces applied during the run.
+    ``rate`` is the simulation rate [Hz] (time step 1/rate).  ``friction`` is the Coulomb
+    coefficient μ of the ground contact, ``solref`` MuJoCo's contact time constant [s] and
+    damping ratio, ``solimp`` its impedance (d0, d_width, width [m]).  ``link_masses``
+    replaces the masses [kg] of the named links in the *true* model (their rotational
+    inertias are scaled by the same factor, i.e. the density changes); the controller keeps
+    its nominal model.  ``terrain`` adds fixed boxes on the ground; ``pushes`` are external
+    forces applied during the run.
     """
 
-    timestep: float = 0.001  # s
-    contact: ContactParams = field(default_factory=ContactParams)
+    rate: Positive = 1000.0  # Hz
+    friction: Positive = 0.7
+    solref: tuple[Positive, Positive] = (0.005, 1.0)  # s, damping ratio
+    solimp: tuple[UnitInterval, UnitInterval, Positive] = (0.9, 0.95, 0.001)
     terrain: tuple[TerrainBox, ...] = ()
     pushes: tuple[Push, ...] = ()
-    link_masses: tuple[tuple[str, float], ...] = ()
+    link_masses: dict[str, Positive] = field(default_factory=dict)
+
+    @property
+    def timestep(self) -> float:
+        """Simulation time step [s]."""
+        return 1.0 / self.rate
+
+    @property
+    def contact(self) -> ContactParams:
+        return ContactParams(self.friction, self.solref, self.solimp)
 
 
 @dataclass(frozen=True)
@@ -100,8 +116,8 @@ class World:
         self._force6 = np.zeros(6)
         self.reset()
 
-    def _perturb_masses(self, masses: tuple[tuple[str, float], ...]) -> None:
-        for name, mass in masses:
+    def _perturb_masses(self, masses: dict[str, float]) -> None:
+        for name, mass in masses.items():
             if mass <= 0.0:
                 raise ValueError(f"link mass of {name!r} must be positive, got {mass}")
             bid = self.model.body(name).id

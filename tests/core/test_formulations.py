@@ -9,14 +9,14 @@ import pytest
 
 from anchorwbc.controllers import ProposedConfig, StandardConfig, make_controller
 from anchorwbc.model import NominalModel
-from anchorwbc.scenarios.walk import WalkConfig, build_walk
+from anchorwbc.scenarios.walk import build_walk, walk_tree
 
 
 @pytest.fixture(scope="module")
 def recorded():
     """(q, v, t, reference, x2) every 4th control step of 2.6 s of walking (double support,
     a lift-off at 1.0 s and single support)."""
-    world, ctrl, _, _, _, reference = build_walk(WalkConfig(controller="proposed"))
+    world, ctrl, _, _, _, reference = build_walk(walk_tree(controller="proposed"))
     state = world.state()
     ctrl.reset(state.q, state.v)
     states = []

@@ -9,12 +9,12 @@ import pytest
 
 from anchorwbc.cli import main
 from anchorwbc.controllers import ProposedConfig
-from anchorwbc.scenarios.stand import StandConfig, run_stand
+from anchorwbc.scenarios.stand import StandOptions, run_stand, stand_tree
 
 
 @pytest.fixture(scope="module")
 def smooth_run():
-    return run_stand(StandConfig(seconds=3.0))
+    return run_stand(stand_tree(StandOptions(seconds=3.0)))
 
 
 def test_robot_stays_up_and_reaches_target(smooth_run):
@@ -56,7 +56,7 @@ def test_output_error_bounded_by_epsilon(smooth_run):
 
 
 def test_step_reference_also_balances():
-    run = run_stand(StandConfig(seconds=2.5, reference="step"))
+    run = run_stand(stand_tree(StandOptions(seconds=2.5, reference="step")))
     assert not run.summary["fell"]
     assert run.summary["final_com_error_m"] < 0.01
 
@@ -75,11 +75,12 @@ def test_cli_stand_writes_outputs(tmp_path):
 
 def test_cli_rejects_bad_gain(tmp_path, capsys):
     assert main(["stand", "--lip-gain", "15", "--out", str(tmp_path)]) == 2
-    assert "Hurwitz" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "controllers.proposed.lip_gain = 15.0" in err and "less than 0" in err
 
 
 def test_config_validation():
     with pytest.raises(ValueError):
-        StandConfig(reference="ramp").validate()
+        StandOptions(reference="ramp").validate()
     with pytest.raises(ValueError):
         ProposedConfig(formulation="half").validate()

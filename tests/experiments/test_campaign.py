@@ -14,10 +14,9 @@ from anchorwbc.cli import main
 from anchorwbc.experiments.campaign import (
     campaign_meta,
     campaign_specs,
-    parse_overrides,
+    campaign_tree,
     run_scenario_campaign,
 )
-from anchorwbc.experiments.scenarios import scenario_config
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.planning.footsteps import FootGeometry
 
@@ -43,14 +42,17 @@ def test_draws_are_deterministic_and_paired(scenario: str) -> None:
         assert [s.controller for s in group] == list(CONTROLLERS)
         assert group[0].params == group[1].params  # same disturbance for both controllers
         assert group[0].seed == group[1].seed
-        assert group[0].params["config"] == scenario_config(scenario)
+        assert group[0].params["config"] == campaign_tree(scenario).to_dict()
     draws = [trials[i][0].params["disturbance"] for i in range(4)]
     assert all(draws[i] != draws[j] for i in range(4) for j in range(i + 1, 4))
 
 
-def test_campaign_identity_ignores_trials_and_controllers() -> None:
+def test_campaign_identity_is_the_tree_not_the_trial_count() -> None:
     base = campaign_meta("push", 4, CONTROLLERS, seed=7).campaign_id
-    assert campaign_meta("push", 100, ("standard",), seed=7).campaign_id == base
+    assert campaign_meta("push", 100, CONTROLLERS, seed=7).campaign_id == base
+    assert campaign_meta("push", 100, CONTROLLERS[::-1], seed=7).campaign_id == base
+    # the controllers (and so their sections of the tree) are part of the identity
+    assert campaign_meta("push", 4, ("standard",), seed=7).campaign_id != base
     assert campaign_meta("push", 4, CONTROLLERS, seed=8).campaign_id != base
     moved = campaign_meta("push", 4, CONTROLLERS, seed=7, overrides={"duration": 0.1})
     assert moved.campaign_id != base
@@ -61,7 +63,7 @@ def test_campaign_identity_ignores_trials_and_controllers() -> None:
 
 
 def test_model_error_changes_only_the_world() -> None:
-    from anchorwbc.scenarios.walk import WalkConfig, build_walk
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
     from anchorwbc.world import WorldConfig
 
     spec = campaign_specs(campaign_meta("model_error", 1, CONTROLLERS, seed=3))[0]
@@ -71,17 +73,17 @@ def test_model_error_changes_only_the_world() -> None:
     assert min(masses.values()) >= 0.01
     assert sum(masses.values()) == pytest.approx(dist["total_mass_kg"])
     assert abs(dist["total_mass_kg"] - NOMINAL_MASS_KG) > 1.0  # really perturbed
-    world_config = WorldConfig(link_masses=tuple(sorted(masses.items())))
-    world, controller, *_ = build_walk(WalkConfig(controller="standard"), world_config)
+    world_config = WorldConfig(link_masses=dict(sorted(masses.items())))
+    world, controller, *_ = build_walk(walk_tree(controller="standard", world=world_config))
     assert world.total_mass == pytest.approx(dist["total_mass_kg"], rel=1e-9)
     assert controller.model.mass == pytest.approx(NOMINAL_MASS_KG, abs=1e-4)
 
 
 def test_bricks_are_in_the_path_and_smaller_than_the_sole() -> None:
-    from anchorwbc.scenarios.walk import WalkConfig, build_walk
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
 
-    cfg = scenario_config("terrain")
-    _, _, plan, *_ = build_walk(WalkConfig())
+    cfg = campaign_tree("terrain").to_dict()["scenario"]
+    _, _, plan, *_ = build_walk(walk_tree())
     xs = [step.target.position[0] for step in plan.steps]
     ys = [step.target.position[1] for step in plan.steps]
     sole = FootGeometry()
@@ -100,11 +102,10 @@ def test_bricks_are_in_the_path_and_smaller_than_the_sole() -> None:
     assert max(abs(y) for y in ys) + sole.width / 2 < cfg["y_range"][1]
 
 
-def test_parse_overrides_and_cli_validation(capsys: pytest.CaptureFixture[str]) -> None:
-    assert parse_overrides(["seconds=3", "t_range=[1, 2]", "body=pelvis"]) == {
-        "seconds": 3, "t_range": [1, 2], "body": "pelvis"}
-    with pytest.raises(ValueError, match="key=value"):
-        parse_overrides(["seconds"])
+def test_scenario_overrides_and_cli_validation(capsys: pytest.CaptureFixture[str]) -> None:
+    tree = campaign_tree("push", overrides={"seconds": 3, "t_range": [1, 2], "body": "pelvis"})
+    assert (tree.scenario.seconds, tree.scenario.t_range, tree.scenario.body) == (
+        3.0, (1.0, 2.0), "pelvis")
     assert main(["campaign", "nope", "--trials", "1"]) == 2
     assert main(["campaign", "push", "--trials", "0"]) == 2
     assert main(["campaign", "push", "--trials", "1", "--controllers", "mpc"]) == 2

@@ -10,7 +10,7 @@ import pytest
 from anchorwbc.cli import main
 from anchorwbc.controllers import ControlReference, controller_names, make_controller
 from anchorwbc.model import NominalModel
-from anchorwbc.scenarios.walk import PRESETS, WalkConfig, run_walk
+from anchorwbc.scenarios.walk import WalkOptions, gait_preset, run_walk, walk_tree
 from anchorwbc.simulation import FallCriteria, fall_reason, run_closed_loop
 from anchorwbc.world import World
 
@@ -27,7 +27,7 @@ def test_registry_has_both_controllers(desc):
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
 def test_first_steps_without_falling(controller):
     """4.5 s of the default plan: two steps (1.0-2.0 s and 3.0-4.0 s swings)."""
-    run = run_walk(WalkConfig(controller=controller, seconds=4.5))
+    run = run_walk(walk_tree(WalkOptions(seconds=4.5), controller))
     s = run.summary
     assert not s["fell"], s["fall_reason"]
     assert s["steps_completed"] == 2
@@ -40,7 +40,7 @@ def test_first_steps_without_falling(controller):
 @pytest.mark.parametrize("preset", ["default", "fast"])
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
 def test_whole_plan(controller, preset):
-    run = run_walk(WalkConfig(controller=controller, gait=PRESETS[preset]))
+    run = run_walk(walk_tree(controller=controller, gait=gait_preset(preset)))
     s = run.summary
     assert not s["fell"], s["fall_reason"]
     assert s["steps_completed"] == 8
@@ -125,7 +125,7 @@ def test_curved_walk_and_plan_file(tmp_path):
     from anchorwbc.planning.footsteps import save_plan
     from anchorwbc.scenarios.walk import build_walk
 
-    config = WalkConfig(turn_per_step=np.radians(15.0), seconds=4.5)
+    config = walk_tree(WalkOptions(turn_per_step=float(np.radians(15.0)), seconds=4.5))
     run = run_walk(config)
     assert not run.summary["fell"]
     assert run.summary["steps_completed"] == 2
@@ -133,7 +133,7 @@ def test_curved_walk_and_plan_file(tmp_path):
     assert abs(plan.steps[1].target.yaw - np.radians(30.0)) < 1e-9
     path = tmp_path / "plan.json"
     save_plan(plan, path)
-    again = run_walk(WalkConfig(plan_file=str(path), seconds=4.5))
+    again = run_walk(walk_tree(WalkOptions(plan_file=str(path), seconds=4.5)))
     np.testing.assert_allclose(again.result.recorder.arrays()["tau"],
                                run.result.recorder.arrays()["tau"], atol=1e-6)
 
@@ -144,7 +144,7 @@ def test_plan_file_must_start_at_the_feet(tmp_path):
     path = tmp_path / "far.json"
     save_plan(straight_plan(start_position=(3.0, 0.0, 0.0)), path)
     with pytest.raises(ValueError, match="initial left foothold"):
-        run_walk(WalkConfig(plan_file=str(path), seconds=0.1))
+        run_walk(walk_tree(WalkOptions(plan_file=str(path), seconds=0.1)))
 
 
 def test_early_touchdown_on_a_raised_foothold():
@@ -154,11 +154,11 @@ def test_early_touchdown_on_a_raised_foothold():
     from anchorwbc.scenarios.walk import build_walk
     from anchorwbc.world import WorldConfig
 
-    _, _, plan, *_ = build_walk(WalkConfig())
+    _, _, plan, *_ = build_walk(walk_tree())
     target = plan.steps[0].target.position
     slab = TerrainBox((target[0], target[1], 0.01), (0.2, 0.12, 0.01))
     world, ctrl, plan, _, gait, reference = build_walk(
-        WalkConfig(early_touchdown=True), world_config=WorldConfig(terrain=(slab,)))
+        walk_tree(WalkOptions(early_touchdown=True), world=WorldConfig(terrain=(slab,))))
     result = run_closed_loop(world, ctrl, reference, 4.5)
     assert not result.fell
     (event, *_) = gait.touchdowns

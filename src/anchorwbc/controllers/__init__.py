@@ -1,8 +1,10 @@
 """Whole-body controllers, chosen by name from one registry (``make_controller``)."""
 
 from anchorwbc.controllers.base import (
+    ControllerConfig,
     ControlOutput,
     ControlReference,
+    config_class,
     controller_names,
     make_controller,
     register,
@@ -11,6 +13,7 @@ from anchorwbc.controllers.proposed import ProposedConfig, ProposedController
 from anchorwbc.controllers.standard import StandardConfig, StandardController
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 
-__all__ = ["ControlOutput", "ControlReference", "ProposedConfig", "ProposedController",
-           "StandardConfig", "StandardController", "TaskWeights", "WbcConfig",
-           "WholeBodyController", "controller_names", "make_controller", "register"]
+__all__ = ["ControlOutput", "ControlReference", "ControllerConfig", "ProposedConfig",
+           "ProposedController", "StandardConfig", "StandardController", "TaskWeights",
+           "WbcConfig", "WholeBodyController", "config_class", "controller_names",
+           "make_controller", "register"]

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from importlib.metadata import entry_points
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from anchorwbc.config.types import Positive
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.context import SwingTarget
 
@@ -44,10 +46,25 @@ class ControlOutput:
     log: dict[str, float | np.ndarray] = field(default_factory=dict)
 
 
+@dataclass
+class ControllerConfig:
+    """Options every controller has (section ``controllers.<name>`` of the tree): the rate
+    of its control loop.  A controller's own config class extends this one."""
+
+    control_rate: Positive = 200.0  # Hz
+
+
 class Controller(Protocol):
+    """What a controller implements to run in ``stand``, ``walk``, campaigns and ``bench``.
+
+    ``config_class`` (a dataclass, ideally a :class:`ControllerConfig` subclass) is its
+    section of the configuration tree; the factory is called as ``cls(model, config)``."""
+
     name: str
     model: NominalModel
     control_dt: float
+    config: Any
+    config_class: ClassVar[type]
 
     def reset(self, q: np.ndarray, v: np.ndarray, t: float) -> None: ...
 
@@ -56,25 +73,57 @@ class Controller(Protocol):
 
 
 ControllerFactory = Callable[..., Controller]
-_REGISTRY: dict[str, ControllerFactory] = {}
+ENTRY_POINT_GROUP = "anchorwbc.controllers"
+
+
+class _Registry:
+    """Controllers by name: this package's (``@register``) and installed packages' (entry
+    points of group ``anchorwbc.controllers``, loaded on first use)."""
+
+    def __init__(self) -> None:
+        self.factories: dict[str, ControllerFactory] = {}
+        self._entry_points_loaded = False
+
+    def load_entry_points(self) -> None:
+        if self._entry_points_loaded:
+            return
+        self._entry_points_loaded = True
+        for ep in entry_points(group=ENTRY_POINT_GROUP):
+            if ep.name not in self.factories:
+                self.factories[ep.name] = ep.load()
+
+
+_REGISTRY = _Registry()
 
 
 def register(name: str) -> Callable[[ControllerFactory], ControllerFactory]:
     """Class decorator adding a controller to the registry under ``name``."""
 
     def deco(factory: ControllerFactory) -> ControllerFactory:
-        _REGISTRY[name] = factory
+        _REGISTRY.factories[name] = factory
         return factory
 
     return deco
 
 
 def controller_names() -> list[str]:
-    return sorted(_REGISTRY)
+    _REGISTRY.load_entry_points()
+    return sorted(_REGISTRY.factories)
 
 
-def make_controller(name: str, model: NominalModel, **kwargs) -> Controller:
-    """Instantiate a registered controller by name, e.g. ``"proposed"``."""
-    if name not in _REGISTRY:
+def _factory(name: str) -> ControllerFactory:
+    if name not in controller_names():
         raise ValueError(f"unknown controller {name!r}; registered: {controller_names()}")
-    return _REGISTRY[name](model, **kwargs)
+    return _REGISTRY.factories[name]
+
+
+def config_class(name: str) -> type:
+    """The configuration dataclass of controller ``name`` (its tree section)."""
+    return getattr(_factory(name), "config_class", ControllerConfig)
+
+
+def make_controller(name: str, model: NominalModel, config: Any = None) -> Controller:
+    """Instantiate a registered controller by name, e.g. ``"proposed"``, with its
+    configuration (default: its config class's defaults)."""
+    factory = _factory(name)
+    return factory(model, config if config is not None else config_class(name)())

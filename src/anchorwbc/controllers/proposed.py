@@ -17,10 +17,12 @@ Fallback on a failed solve: see :mod:`anchorwbc.controllers.wbc`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from anchorwbc import certificates as cert
+from anchorwbc.config.types import Fraction, Negative, NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
@@ -39,13 +41,13 @@ __all__ = ["ProposedConfig", "ProposedController", "TaskWeights"]
 class ProposedConfig(WbcConfig):
     """Parameters of the proposed controller; defaults from the paper where it gives them."""
 
-    kappa: float = 5000.0  # κ of (8)
-    kd: float = 1000.0  # K_D = kd I of (8)
-    lip_gain: float = -15.0  # K = lip_gain I of (4), must be negative (Hurwitz)
-    com_input_weight: float = 1e6  # w1 of (15) [(m/s)^-2]
-    formulation: str = "reduced"  # "reduced" (3 rows of 18) or "full" (36 rows with τ0)
-    reg_tau0: float = 1e-12  # full formulation only: makes τ0 unique (numerical)
-    alpha_fraction: float = 0.5  # α = alpha_fraction × its upper bound at the first state
+    kappa: Positive = 5000.0  # κ of (8) [N/m]
+    kd: Positive = 1000.0  # K_D = kd I of (8) [N s/m]
+    lip_gain: Negative = -15.0  # K = lip_gain I of (4) [1/s], negative (Hurwitz)
+    com_input_weight: NonNegative = 1e6  # w1 of (15) [(m/s)^-2]
+    formulation: Literal["reduced", "full"] = "reduced"  # 3 rows of (18), or 36 with τ0
+    reg_tau0: NonNegative = 1e-12  # full formulation only: makes τ0 unique (numerical)
+    alpha_fraction: Fraction = 0.5  # α = alpha_fraction × its upper bound at the first state
 
     def validate(self) -> None:
         super().validate()
@@ -63,6 +65,7 @@ class ProposedController(WholeBodyController):
     """Approximate-simulation whole-body QP (15)-(21) with the interface constraint (18)."""
 
     name = "proposed"
+    config_class = ProposedConfig
     config: ProposedConfig
 
     def __init__(self, model: NominalModel, config: ProposedConfig | None = None) -> None:

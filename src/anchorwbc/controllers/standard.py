@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import WbcConfig, WholeBodyController
 from anchorwbc.model import GRAVITY, NominalModel
@@ -30,9 +31,11 @@ from anchorwbc.qp.tasks.com_acceleration import ComAccelerationTask
 
 @dataclass
 class StandardConfig(WbcConfig):
-    kp: float = 100.0  # K_p of (22) [1/s^2]
-    kv: float = 10.0  # K_v of (22) [1/s]
-    com_weight: float = 1e3  # w_com [(m/s^2)^-2]
+    """Parameters of the standard controller (22): its own gains, the shared rest."""
+
+    kp: Positive = 100.0  # K_p of (22) [1/s^2]
+    kv: Positive = 10.0  # K_v of (22) [1/s]
+    com_weight: NonNegative = 1e3  # w_com [(m/s^2)^-2]
 
     def validate(self) -> None:
         super().validate()
@@ -45,6 +48,7 @@ class StandardController(WholeBodyController):
     """Task-space inverse-dynamics QP tracking the LIP by a CoM-acceleration cost (22)."""
 
     name = "standard"
+    config_class = StandardConfig
     config: StandardConfig
 
     def __init__(self, model: NominalModel, config: StandardConfig | None = None) -> None:

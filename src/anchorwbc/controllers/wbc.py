@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
-from anchorwbc.controllers.base import ControlOutput, ControlReference
+from anchorwbc.config.types import NonNegative, NonNegativeInt, Positive, UnitInterval
+from anchorwbc.controllers.base import ControllerConfig, ControlOutput, ControlReference
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.active_set import ActiveSetWarmStart
 from anchorwbc.qp.constraints import (
@@ -45,9 +47,9 @@ class TaskWeights:
     torso: TorsoOrientationTask = field(default_factory=TorsoOrientationTask)
     angular_momentum: AngularMomentumTask = field(default_factory=AngularMomentumTask)
     posture: PostureTask = field(default_factory=PostureTask)
-    reg_qdd: float = 1e-4
-    reg_tau: float = 0.0  # τ is fixed by v̇ and f through (17); v̇ and f are regularised
-    reg_f: float = 1e-5
+    reg_qdd: NonNegative = 1e-4
+    reg_tau: NonNegative = 0.0  # τ is fixed by v̇ and f through (17); v̇ and f are regularised
+    reg_f: NonNegative = 1e-5
 
     def tasks(self) -> list:
         return [self.swing, self.torso, self.angular_momentum, self.posture,
@@ -56,23 +58,23 @@ class TaskWeights:
 
 
 @dataclass
-class WbcConfig:
-    """Parameters common to all QP whole-body controllers."""
+class WbcConfig(ControllerConfig):
+    """Parameters common to all QP whole-body controllers (section ``controllers.<name>``
+    of the configuration tree; ranges are checked when a tree is resolved)."""
 
-    control_rate: float = 200.0  # Hz
-    solver: str = "daqp"
-    mu: float = 0.7  # friction coefficient assumed by the controller (pyramid inscribed)
-    fz_min: float = 0.0  # N per sole corner
-    torque_scale: float = 1.0
-    max_failures: int = 20
+    solver: Literal["daqp", "proxqp"] = "daqp"
+    mu: Positive = 0.7  # friction coefficient assumed by the controller (pyramid inscribed)
+    fz_min: NonNegative = 0.0  # N per sole corner
+    torque_scale: UnitInterval = 1.0  # fraction of the motors' torque limits used
+    max_failures: NonNegativeInt = 20  # consecutive failed solves before giving up
     eliminate_tau: bool = True  # τ from the actuated rows of (17) instead of a variable
     warm_start: bool = True  # verified active-set warm start (anchorwbc.qp.active_set)
     weights: TaskWeights = field(default_factory=TaskWeights)
 
     def validate(self) -> None:
-        if self.control_rate <= 0:
+        if not self.control_rate > 0:
             raise ValueError("control_rate must be positive")
-        if self.mu <= 0:
+        if not self.mu > 0:
             raise ValueError("mu must be positive")
         if not 0 < self.torque_scale <= 1.0:
             raise ValueError("torque_scale must be in (0, 1]")

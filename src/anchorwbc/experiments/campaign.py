@@ -4,24 +4,25 @@
 (:mod:`anchorwbc.experiments.scenarios`) to the generic runner
 (:mod:`anchorwbc.experiments.runner`):
 
-* The campaign ``config`` holds everything that changes the physics or the controllers of a
-  trial: the scenario's configuration (defaults plus ``--set`` overrides), the package
-  version, and the default world / walking / standing / controller settings. The campaign id
-  hashes ``(scenario, seed, config)`` only, so re-running the same command finds the campaign
-  again and resumes it, whatever the trial count, worker count, backend or controller list.
+* The campaign ``config`` is the resolved configuration tree (:mod:`anchorwbc.config`:
+  robot, world, gait, estimator, the scenario's options, and each run controller's own
+  section) plus the package version.  The campaign id hashes ``(scenario, seed, config)``
+  only, so re-running the same command finds the campaign again and resumes it, whatever
+  the trial count, worker count or backend; changing any option of the tree (e.g.
+  ``--set controllers.standard.kp=400``) or the set of controllers starts a new campaign.
 * The disturbance of trial ``i`` is drawn once from its seed (``trial_seed(seed, i)``) and
   shared by every controller of that trial (paired comparison, as in the paper's Table II).
+  Each controller's trial runs the tree with only its own ``controllers.<name>`` section.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from anchorwbc import __version__
+from anchorwbc.config import Layer, RunConfig, resolve_command
 from anchorwbc.experiments.runner import (
     BACKENDS,
     CampaignMeta,
@@ -30,7 +31,7 @@ from anchorwbc.experiments.runner import (
     build_specs,
     run_campaign,
 )
-from anchorwbc.experiments.scenarios import SCENARIOS, scenario_config
+from anchorwbc.experiments.scenarios import SCENARIOS, draw
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.experiments.trials import run_trial
 
@@ -39,9 +40,8 @@ __all__ = [
     "campaign_config",
     "campaign_meta",
     "campaign_specs",
+    "campaign_tree",
     "format_summary",
-    "parse_overrides",
-    "physics_defaults",
     "run_scenario_campaign",
     "validate_request",
 ]
@@ -49,37 +49,26 @@ __all__ = [
 DEFAULT_CONTROLLERS = ("proposed", "standard")
 
 
-def physics_defaults() -> dict[str, Any]:
-    """Default settings that shape every trial but are not scenario options.
+def campaign_tree(scenario: str, controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+                  layers: Sequence[Layer] = (),
+                  overrides: Mapping[str, Any] | None = None) -> RunConfig:
+    """The resolved tree of a campaign of ``scenario`` running ``controllers``.
 
-    They are part of the campaign identity, so that changing e.g. the world rate, the gait
-    or a controller gain starts a new campaign instead of silently mixing results.
-    """
-    from anchorwbc.controllers import ProposedConfig, StandardConfig  # noqa: PLC0415
-    from anchorwbc.scenarios.stand import StandConfig  # noqa: PLC0415
-    from anchorwbc.scenarios.walk import WalkConfig  # noqa: PLC0415
-    from anchorwbc.world import WorldConfig  # noqa: PLC0415
-
-    return {
-        "world": asdict(WorldConfig()),
-        "walk": asdict(WalkConfig()),
-        "stand": asdict(StandConfig()),
-        "controllers": {"proposed": asdict(ProposedConfig()),
-                        "standard": asdict(StandardConfig())},
-    }
-
-
-def campaign_config(scenario: str, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The campaign configuration (identity-relevant) of ``scenario``.
+    ``overrides`` (scenario options, as ``--set KEY=VALUE`` without the ``scenario.``
+    prefix) is applied after ``layers``.
 
     Raises:
-        ValueError: unknown scenario or unknown override key.
+        ConfigError: unknown scenario, invalid option (one-line message).
     """
-    return {
-        "scenario_config": scenario_config(scenario, dict(overrides or {})),
-        "package": {"anchorwbc": __version__},
-        "defaults": physics_defaults(),
-    }
+    layers = list(layers)
+    if overrides:
+        layers.append(Layer("overrides", {"scenario": dict(overrides)}))
+    return resolve_command("campaign", list(controllers), layers, scenario=scenario)
+
+
+def campaign_config(tree: RunConfig) -> dict[str, Any]:
+    """The campaign configuration (identity-relevant): the tree and the package version."""
+    return {"tree": tree.to_dict(), "package": {"anchorwbc": __version__}}
 
 
 def validate_request(
@@ -112,20 +101,26 @@ def campaign_meta(
     controllers: Sequence[str],
     seed: int,
     overrides: Mapping[str, Any] | None = None,
+    tree: RunConfig | None = None,
 ) -> CampaignMeta:
-    """The :class:`CampaignMeta` (with its deterministic id) of a scenario campaign."""
-    config = campaign_config(scenario, overrides)
-    return CampaignMeta.create(scenario, seed, trials, controllers, config)
+    """The :class:`CampaignMeta` (with its deterministic id) of a scenario campaign of the
+    tree ``tree`` (default: :func:`campaign_tree` of ``controllers`` and ``overrides``)."""
+    if tree is None:
+        tree = campaign_tree(scenario, controllers, overrides=overrides)
+    return CampaignMeta.create(scenario, seed, trials, controllers, campaign_config(tree))
 
 
-def campaign_specs(meta: CampaignMeta) -> list[TrialSpec]:
+def campaign_specs(meta: CampaignMeta, tree: RunConfig | None = None) -> list[TrialSpec]:
     """Trial specs of a campaign; each trial's disturbance is drawn once, shared by all
-    controllers (``params = {"disturbance": ..., "config": scenario config}``)."""
-    scenario = SCENARIOS[meta.scenario]
-    cfg = meta.config["scenario_config"]
+    controllers (``params = {"disturbance": ..., "config": the tree as a dict}``)."""
+    data = meta.config["tree"]
+    if tree is None:
+        from anchorwbc.config import tree_from_dict  # noqa: PLC0415
+
+        tree = tree_from_dict("campaign", data, scenario=meta.scenario)
 
     def params(trial: int, seed: int) -> dict[str, Any]:
-        return {"disturbance": scenario.draw(trial, seed, cfg), "config": cfg}
+        return {"disturbance": draw(meta.scenario, trial, seed, tree), "config": data}
 
     return build_specs(meta, params)
 
@@ -141,6 +136,8 @@ def run_scenario_campaign(
     ray_address: str | None = None,
     overrides: Mapping[str, Any] | None = None,
     progress: bool = True,
+    layers: Sequence[Layer] = (),
+    tree: RunConfig | None = None,
 ) -> CampaignSummary:
     """Run (or resume) ``trials`` paired trials of ``scenario`` for ``controllers``.
 
@@ -155,37 +152,25 @@ def run_scenario_campaign(
         ray_address: Ray cluster address (``None``: local Ray).
         overrides: Scenario options replacing the defaults (part of the campaign identity).
         progress: Show a progress line on stderr.
+        layers: Configuration layers (``--config``, ``--set``) of the campaign's tree.
+        tree: An already resolved tree (then ``layers`` and ``overrides`` are ignored).
 
     Returns:
         The runner's :class:`CampaignSummary`.
 
     Raises:
-        ValueError: Invalid request.
+        ValueError: Invalid request (:class:`~anchorwbc.config.ConfigError` for the tree).
         CampaignInterrupted: Ctrl-C / SIGTERM (recorded trials are kept; re-run to resume).
     """
     controllers = tuple(controllers)
     validate_request(scenario, trials, controllers, workers, backend)
-    meta = campaign_meta(scenario, trials, controllers, seed, overrides)
-    specs = campaign_specs(meta)
+    if tree is None:
+        tree = campaign_tree(scenario, controllers, layers, overrides)
+    meta = campaign_meta(scenario, trials, controllers, seed, tree=tree)
+    specs = campaign_specs(meta, tree)
     with ResultStore(db) as store:
         return run_campaign(store, meta, specs, run_trial, workers=workers, backend=backend,
                             ray_address=ray_address, progress=progress)
-
-
-def parse_overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict; values are parsed as JSON when possible
-    (``seconds=3`` -> 3, ``t_range=[1,2]`` -> [1, 2]), else kept as strings."""
-    out: dict[str, Any] = {}
-    for item in items or ():
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        try:
-            value: Any = json.loads(raw)
-        except json.JSONDecodeError:
-            value = raw
-        out[key.strip()] = value
-    return out
 
 
 def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> str:

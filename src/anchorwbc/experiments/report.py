@@ -211,7 +211,7 @@ def _campaign_block(camp: CampaignData, is_primary: bool) -> list[str]:
                      camp.crashed(name), _num(_median(walls), ".2f")))
     lines += _table(("controller", "recorded", "successes", "crashed", "median wall [s]"),
                     rows)
-    lines += ["<details><summary>full configuration (campaign identity)</summary>", "",
+    lines += ["<details><summary>full configuration tree (campaign identity)</summary>", "",
               "```json", canonical_json(info["config_json"]), "```", "", "</details>", ""]
     return lines
 
@@ -222,8 +222,12 @@ def _config(info: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _scenario_cfg(info: Mapping[str, Any]) -> Any:
+    """The campaign's scenario options (its tree's ``scenario`` section)."""
     config = _config(info)
-    return config.get("scenario_config", config)
+    tree = config.get("tree")
+    if isinstance(tree, dict):
+        return tree.get("scenario", {})
+    return config.get("scenario_config", config)  # stores written before the tree
 
 
 # ---------------------------------------------------------------------------- Table I
@@ -522,9 +526,9 @@ def _fig3(camp: CampaignData | None, path: Path) -> Path | None:
     if series is None or camp is None:
         return None
     from anchorwbc.plots import plot_stand  # noqa: PLC0415
+    from anchorwbc.scenarios.stand import PAPER_TARGET  # noqa: PLC0415
 
-    defaults = (_config(camp.info).get("defaults") or {}).get("stand") or {}
-    target = np.asarray(defaults.get("target") or (-0.01, 0.05, 0.85), dtype=float)
+    target = np.asarray(_scenario_cfg(camp.info).get("target") or PAPER_TARGET, dtype=float)
     if "output_error" not in series:
         series["output_error"] = np.linalg.norm(series["y1"] - series["y2"], axis=1)
     feet_mid = 0.5 * (series["right_sole"][0] + series["left_sole"][0])

@@ -29,9 +29,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+from anchorwbc.config import Layer, RunConfig
 from anchorwbc.experiments.campaign import (
     DEFAULT_CONTROLLERS,
     campaign_meta,
+    campaign_tree,
     format_summary,
     run_scenario_campaign,
 )
@@ -105,12 +107,15 @@ def plan_for(quick: bool) -> tuple[CampaignPlan, ...]:
 
 
 def remaining_trials(db: Path, plan: CampaignPlan, controllers: Sequence[str],
-                     seed: int) -> int:
-    """Trials of ``plan`` (all controllers) not yet recorded in ``db``."""
+                     seed: int, tree: RunConfig | None = None) -> int:
+    """Trials of ``plan`` (all controllers) not yet recorded in ``db`` (campaign of ``tree``,
+    default: the scenario's default tree)."""
     total = plan.trials * len(controllers)
     if not db.is_file():
         return total
-    meta = campaign_meta(plan.scenario, plan.trials, controllers, seed)
+    if tree is None:
+        tree = campaign_tree(plan.scenario, controllers)
+    meta = campaign_meta(plan.scenario, plan.trials, controllers, seed, tree=tree)
     with ResultStore(db) as store:
         done = store.done_keys(meta.campaign_id)
     wanted = {(c, i) for c in controllers for i in range(plan.trials)}
@@ -158,9 +163,13 @@ def _print_estimate(todo: Sequence[tuple[CampaignPlan, int]], workers: int, db: 
 
 def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
               seed: int = DEFAULT_SEED, backend: str = "local", ray_address: str | None = None,
-              progress: bool = True, stream: TextIO | None = None) -> Path:
+              progress: bool = True, stream: TextIO | None = None,
+              layers: Sequence[Layer] = ()) -> Path:
     """Run (or resume) all campaigns of the plan into ``out/results.sqlite``, then write
     ``out/report.md``. Returns the report path.
+
+    ``layers`` (``--config``, ``--set``) apply to every campaign's tree; they are checked
+    against every campaign before anything runs.
 
     Raises:
         CampaignInterrupted: Ctrl-C / SIGTERM (re-run the same command to resume).
@@ -168,18 +177,20 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
 
     stream = stream if stream is not None else sys.stderr
+    controllers = DEFAULT_CONTROLLERS
+    plan = plan_for(quick)
+    trees = {p.scenario: campaign_tree(p.scenario, controllers, layers) for p in plan}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     db = out / DB_NAME
-    controllers = DEFAULT_CONTROLLERS
-    plan = plan_for(quick)
-    todo = [(p, remaining_trials(db, p, controllers, seed)) for p in plan]
+    todo = [(p, remaining_trials(db, p, controllers, seed, tree=trees[p.scenario]))
+            for p in plan]
     _print_estimate(todo, workers, db, stream)
     start = time.monotonic()
     for item, _ in todo:
         summary = run_scenario_campaign(item.scenario, item.trials, controllers, seed, workers,
                                         backend, db, ray_address=ray_address,
-                                        progress=progress)
+                                        progress=progress, tree=trees[item.scenario])
         print(format_summary(item.scenario, summary, db), file=stream)
     report = write_report(db, out)
     print(f"total wall time {format_duration(time.monotonic() - start)}; report {report}",

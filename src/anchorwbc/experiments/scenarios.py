@@ -1,10 +1,12 @@
 """The paper's experiments (Section IV) as named, seeded scenarios.
 
-Every scenario has a deterministic draw ``draw(trial, seed, config) -> disturbance`` (a
+Every scenario has an options dataclass (the ``scenario`` section of the campaign's
+configuration tree), a deterministic draw ``draw(trial, seed, options) -> disturbance`` (a
 JSON-serialisable dict; trial i uses the same draw for every controller, so comparisons
-are paired) and a runner ``run(controller, disturbance, config) -> metrics``.  Disturbances
-act on the *world* only (pushes, bricks, true link masses, estimator noise); the
-controller always keeps the nominal model.
+are paired) and a runner ``run(tree, disturbance) -> metrics`` of a one-controller tree.
+Disturbances act on the *world* only (pushes, bricks, true link masses, estimator noise):
+the trial adds them to the tree's ``world`` (or ``estimator``) section; the controller
+always keeps the nominal model.
 
 Scenarios and their success criteria:
 
@@ -34,10 +36,13 @@ from typing import Any
 
 import numpy as np
 
-from anchorwbc.estimation import NoisyEstimator
-from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.config.tree import ConfigError, RunConfig
+from anchorwbc.config.types import NonNegative, Positive, PositiveInt
+from anchorwbc.estimation import EstimatorConfig, make_estimator
+from anchorwbc.robots import robot_description
+from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import TerrainBox
-from anchorwbc.world import Push, WorldConfig
+from anchorwbc.world import Push
 
 NOISE_LEVELS = (  # Table I: (σp [mm], σr [deg], σv [mm/s])
     (3.0, 0.5, 14.2), (3.7, 0.5, 18.5), (26.0, 0.9, 82.2), (34.9, 0.9, 107.8),
@@ -45,25 +50,88 @@ NOISE_LEVELS = (  # Table I: (σp [mm], σr [deg], σv [mm/s])
 )
 COM_HEIGHTS = (0.95, 1.00, 1.02, 1.05)  # Table III [m]
 
-DEFAULTS: dict[str, dict[str, Any]] = {
-    "stand": {"seconds": 4.0},
-    "noise": {"seconds": 5.0},
-    "push": {"seconds": 5.0, "t_range": [1.0, 3.5], "force_range": [400.0, 600.0],
-             "duration": 0.05, "body": "torso"},
-    "terrain": {"n_bricks": 15, "x_range": [0.25, 1.5], "y_range": [-0.3, 0.3],
-                "length_range": [0.10, 0.20], "width_range": [0.06, 0.12],
-                "height_range": [0.005, 0.020], "seconds": 16.0},
-    "model_error": {"seconds": 5.0, "sigma": 0.5, "delta": 0.01},
-    "high_com": {"seconds": 5.0},
-    "stand_push": {"seconds": 5.0, "force": 800.0, "t_push": 2.0, "duration": 0.05},
-}
 
 
 @dataclass(frozen=True)
 class Scenario:
+    """A campaign scenario: its options class (the tree's ``scenario`` section), the draw
+    of trial ``i``'s disturbance from its seed, and the run of one trial of one tree."""
+
     name: str
-    draw: Callable[[int, int, dict], dict]
-    run: Callable[[str, dict, dict], dict]
+    options: type
+    draw: Callable[..., dict]
+    run: Callable[[RunConfig, dict], dict]
+
+
+@dataclass
+class WalkSeconds:
+    """Options of a walking campaign scenario: the success horizon [s]."""
+
+    seconds: Positive = 5.0
+
+
+@dataclass
+class NoiseOptions(WalkSeconds):
+    """Table I: estimation noise at level ``trial mod 6`` (:data:`NOISE_LEVELS`)."""
+
+
+@dataclass
+class PushOptions(WalkSeconds):
+    """Table II pushes: start time and magnitude ranges [s, N], duration [s], body."""
+
+    t_range: tuple[NonNegative, NonNegative] = (1.0, 3.5)
+    force_range: tuple[NonNegative, NonNegative] = (400.0, 600.0)
+    duration: Positive = 0.05
+    body: str = "torso"
+
+    def validate(self) -> None:
+        _ordered("t_range", self.t_range)
+        _ordered("force_range", self.force_range)
+
+
+@dataclass
+class TerrainOptions:
+    """Table II bricks: count, placement [m], footprint [m], height [m]; horizon [s]."""
+
+    n_bricks: PositiveInt = 15
+    x_range: tuple[float, float] = (0.25, 1.5)
+    y_range: tuple[float, float] = (-0.3, 0.3)
+    length_range: tuple[Positive, Positive] = (0.10, 0.20)
+    width_range: tuple[Positive, Positive] = (0.06, 0.12)
+    height_range: tuple[Positive, Positive] = (0.005, 0.020)
+    seconds: Positive = 16.0
+
+    def validate(self) -> None:
+        for name in ("x_range", "y_range", "length_range", "width_range", "height_range"):
+            _ordered(name, getattr(self, name))
+
+
+@dataclass
+class ModelErrorOptions(WalkSeconds):
+    """Table II mass errors: m_i ← max(δ, m_i (1 + r)), r ~ N(0, sigma); δ = delta [kg]."""
+
+    sigma: NonNegative = 0.5
+    delta: Positive = 0.01
+
+
+@dataclass
+class HighComOptions(WalkSeconds):
+    """Table III: CoM height :data:`COM_HEIGHTS` [trial mod 4]."""
+
+
+@dataclass
+class StandPushOptions:
+    """Fig. 4: standing, ``force`` [N] along −y at ``t_push`` [s] for ``duration`` [s]."""
+
+    seconds: Positive = 5.0
+    force: NonNegative = 800.0
+    t_push: NonNegative = 2.0
+    duration: Positive = 0.05
+
+
+def _ordered(name: str, pair: tuple[float, float]) -> None:
+    if pair[0] > pair[1]:
+        raise ValueError(f"{name} = {list(pair)}: the lower end exceeds the upper end")
 
 
 # --------------------------------------------------------------------------- draws
@@ -71,52 +139,52 @@ def _rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-def draw_none(trial: int, seed: int, cfg: dict) -> dict:
+def draw_none(trial: int, seed: int, cfg: Any) -> dict:
     return {}
 
 
-def draw_noise(trial: int, seed: int, cfg: dict) -> dict:
+def draw_noise(trial: int, seed: int, cfg: NoiseOptions) -> dict:
     level = trial % len(NOISE_LEVELS)
     sp, sr, sv = NOISE_LEVELS[level]
     return {"level": level, "sigma_p_mm": sp, "sigma_r_deg": sr, "sigma_v_mm_s": sv,
             "noise_seed": int(seed)}
 
 
-def draw_push(trial: int, seed: int, cfg: dict) -> dict:
+def draw_push(trial: int, seed: int, cfg: PushOptions) -> dict:
     rng = _rng(seed)
-    t = float(rng.uniform(*cfg["t_range"]))
-    magnitude = float(rng.uniform(*cfg["force_range"]))
+    t = float(rng.uniform(*cfg.t_range))
+    magnitude = float(rng.uniform(*cfg.force_range))
     sign = 1.0 if rng.random() < 0.5 else -1.0
     return {"t": t, "magnitude_n": magnitude, "direction_y": sign,
-            "duration_s": cfg["duration"], "body": cfg["body"]}
+            "duration_s": cfg.duration, "body": cfg.body}
 
 
-def draw_terrain(trial: int, seed: int, cfg: dict) -> dict:
+def draw_terrain(trial: int, seed: int, cfg: TerrainOptions) -> dict:
     rng = _rng(seed)
-    n = int(cfg["n_bricks"])
     bricks = []
-    for _ in range(n):
-        length = float(rng.uniform(*cfg["length_range"]))
-        width = float(rng.uniform(*cfg["width_range"]))
-        height = float(rng.uniform(*cfg["height_range"]))
-        bricks.append({"x": float(rng.uniform(*cfg["x_range"])),
-                       "y": float(rng.uniform(*cfg["y_range"])),
+    for _ in range(cfg.n_bricks):
+        length = float(rng.uniform(*cfg.length_range))
+        width = float(rng.uniform(*cfg.width_range))
+        height = float(rng.uniform(*cfg.height_range))
+        bricks.append({"x": float(rng.uniform(*cfg.x_range)),
+                       "y": float(rng.uniform(*cfg.y_range)),
                        "yaw": float(rng.uniform(-np.pi, np.pi)),
                        "length": length, "width": width, "height": height})
     return {"bricks": bricks}
 
 
-def draw_model_error(trial: int, seed: int, cfg: dict) -> dict:
+def draw_model_error(trial: int, seed: int, cfg: ModelErrorOptions,
+                     robot: str = "valkyrie") -> dict:
     rng = _rng(seed)
-    desc = valkyrie()
+    desc = robot_description(robot)
     masses = {}
     for name, link in desc.links.items():
-        r = float(rng.normal(0.0, cfg["sigma"]))
-        masses[name] = max(cfg["delta"], link.mass + link.mass * r)
+        r = float(rng.normal(0.0, cfg.sigma))
+        masses[name] = max(cfg.delta, link.mass + link.mass * r)
     return {"link_masses": masses, "total_mass_kg": float(sum(masses.values()))}
 
 
-def draw_high_com(trial: int, seed: int, cfg: dict) -> dict:
+def draw_high_com(trial: int, seed: int, cfg: HighComOptions) -> dict:
     return {"com_height": COM_HEIGHTS[trial % len(COM_HEIGHTS)]}
 
 
@@ -128,18 +196,22 @@ def bricks_to_terrain(bricks: list[dict]) -> tuple[TerrainBox, ...]:
 
 
 # --------------------------------------------------------------------------- runs
-def _walk(controller: str, cfg: dict, world_config: WorldConfig | None = None,
-          com_height: float | None = None, estimator=None, seconds: float | None = None,
-          stop_when=None) -> tuple[Any, Any]:
-    from anchorwbc.scenarios.walk import GaitParams, WalkConfig, build_walk  # noqa: PLC0415
+def _walk(config: RunConfig, stop_when=None) -> tuple[Any, Any]:
+    """A walking trial of a one-controller tree for ``config.scenario.seconds``."""
+    from anchorwbc.scenarios.walk import WalkOptions, build_walk  # noqa: PLC0415
     from anchorwbc.simulation import run_closed_loop  # noqa: PLC0415
 
-    gait = GaitParams() if com_height is None else replace(GaitParams(), com_height=com_height)
-    wc = WalkConfig(controller=controller, gait=gait)
-    world, ctrl, plan, lip, schedule, reference = build_walk(wc, world_config=world_config)
-    result = run_closed_loop(world, ctrl, reference, seconds or cfg["seconds"],
-                             estimator=estimator, stop_when=stop_when)
+    seconds = config.scenario.seconds
+    walk = replace(config, scenario=WalkOptions())
+    world, ctrl, plan, lip, schedule, reference = build_walk(walk)
+    result = run_closed_loop(world, ctrl, reference, seconds,
+                             estimator=make_estimator(config.estimator), stop_when=stop_when)
     return result, ctrl
+
+
+def _with_world(config: RunConfig, **changes: Any) -> RunConfig:
+    """The tree with the world's disturbance fields replaced (added to by the trial)."""
+    return replace(config, world=replace(config.world, **changes))
 
 
 def _finish(result, ctrl, t0: float, success: bool, extra: dict | None = None) -> dict:
@@ -153,23 +225,24 @@ def _finish(result, ctrl, t0: float, success: bool, extra: dict | None = None) -
     return metrics
 
 
-def run_noise(controller: str, dist: dict, cfg: dict) -> dict:
+def run_noise(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
-    est = NoisyEstimator(dist["sigma_p_mm"] * 1e-3, np.radians(dist["sigma_r_deg"]),
-                         dist["sigma_v_mm_s"] * 1e-3, seed=dist["noise_seed"])
-    result, ctrl = _walk(controller, cfg, estimator=est)
+    est = EstimatorConfig("noisy", dist["sigma_p_mm"] * 1e-3,
+                          float(np.radians(dist["sigma_r_deg"])), dist["sigma_v_mm_s"] * 1e-3,
+                          seed=dist["noise_seed"])
+    result, ctrl = _walk(replace(config, estimator=est))
     return _finish(result, ctrl, t0, not result.fell)
 
 
-def run_push(controller: str, dist: dict, cfg: dict) -> dict:
+def run_push(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     push = Push((0.0, dist["direction_y"] * dist["magnitude_n"], 0.0), dist["t"],
                 dist["duration_s"], dist["body"])
-    result, ctrl = _walk(controller, cfg, world_config=WorldConfig(pushes=(push,)))
+    result, ctrl = _walk(_with_world(config, pushes=(*config.world.pushes, push)))
     return _finish(result, ctrl, t0, not result.fell)
 
 
-def run_terrain(controller: str, dist: dict, cfg: dict) -> dict:
+def run_terrain(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     terrain = bricks_to_terrain(dist["bricks"])
     x_last = max(b["x"] + 0.5 * max(b["length"], b["width"]) for b in dist["bricks"])
@@ -177,43 +250,45 @@ def run_terrain(controller: str, dist: dict, cfg: dict) -> dict:
     def past_bricks(world) -> bool:
         return all(world.sole_pose(s)[0][0] > x_last + 0.05 for s in SIDES)
 
-    result, ctrl = _walk(controller, cfg, world_config=WorldConfig(terrain=terrain),
+    result, ctrl = _walk(_with_world(config, terrain=(*config.world.terrain, *terrain)),
                          stop_when=past_bricks)
     passed = not result.fell and past_bricks(result.world)
     return _finish(result, ctrl, t0, passed, {"x_last_brick_m": x_last})
 
 
-def run_model_error(controller: str, dist: dict, cfg: dict) -> dict:
+def run_model_error(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
-    masses = tuple(sorted(dist["link_masses"].items()))
-    result, ctrl = _walk(controller, cfg, world_config=WorldConfig(link_masses=masses))
+    masses = {**config.world.link_masses, **dict(sorted(dist["link_masses"].items()))}
+    result, ctrl = _walk(_with_world(config, link_masses=masses))
     return _finish(result, ctrl, t0, not result.fell)
 
 
-def run_high_com(controller: str, dist: dict, cfg: dict) -> dict:
+def run_high_com(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
-    result, ctrl = _walk(controller, cfg, com_height=dist["com_height"])
+    result, ctrl = _walk(replace(config, gait=replace(config.gait,
+                                                      com_height=dist["com_height"])))
     return _finish(result, ctrl, t0, not result.fell, {"series": _series(result)})
 
 
-def run_stand(controller: str, dist: dict, cfg: dict) -> dict:
-    from anchorwbc.scenarios.stand import StandConfig  # noqa: PLC0415
-    from anchorwbc.scenarios.stand import run_stand as stand
+def run_stand(config: RunConfig, dist: dict) -> dict:
+    from anchorwbc.scenarios.stand import run_stand as stand  # noqa: PLC0415
 
     t0 = time.perf_counter()
-    run = stand(StandConfig(seconds=cfg["seconds"], controller=controller))
+    run = stand(config)
     ok = not run.result.fell and run.summary["final_com_error_m"] < 0.01
     return _finish(run.result, _StandCtl(run), t0, ok, {"series": _series(run.result)})
 
 
-def run_stand_push(controller: str, dist: dict, cfg: dict) -> dict:
-    from anchorwbc.scenarios.stand import StandConfig  # noqa: PLC0415
+def run_stand_push(config: RunConfig, dist: dict) -> dict:
+    from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
     from anchorwbc.scenarios.stand import run_stand as stand
 
     t0 = time.perf_counter()
-    push = Push((0.0, -cfg["force"], 0.0), cfg["t_push"], cfg["duration"], "torso")
-    run = stand(StandConfig(seconds=cfg["seconds"], controller=controller, target=None,
-                            world_config=WorldConfig(pushes=(push,))))
+    opts: StandPushOptions = config.scenario
+    push = Push((0.0, -opts.force, 0.0), opts.t_push, opts.duration, "torso")
+    tree = replace(_with_world(config, pushes=(*config.world.pushes, push)),
+                   scenario=StandOptions(seconds=opts.seconds, target=None))
+    run = stand(tree)
     return _finish(run.result, _StandCtl(run), t0, not run.result.fell,
                    {"series": _series(run.result)})
 
@@ -239,24 +314,34 @@ def _series(result) -> dict[str, list]:
     return {k: np.asarray(a[k])[::2].tolist() for k in SERIES_COLUMNS if k in a}
 
 
+def _stand_options() -> type:
+    from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
+
+    return StandOptions
+
+
 SCENARIOS: dict[str, Scenario] = {
-    "stand": Scenario("stand", draw_none, run_stand),
-    "noise": Scenario("noise", draw_noise, run_noise),
-    "push": Scenario("push", draw_push, run_push),
-    "terrain": Scenario("terrain", draw_terrain, run_terrain),
-    "model_error": Scenario("model_error", draw_model_error, run_model_error),
-    "high_com": Scenario("high_com", draw_high_com, run_high_com),
-    "stand_push": Scenario("stand_push", draw_none, run_stand_push),
+    "stand": Scenario("stand", _stand_options(), draw_none, run_stand),
+    "noise": Scenario("noise", NoiseOptions, draw_noise, run_noise),
+    "push": Scenario("push", PushOptions, draw_push, run_push),
+    "terrain": Scenario("terrain", TerrainOptions, draw_terrain, run_terrain),
+    "model_error": Scenario("model_error", ModelErrorOptions, draw_model_error,
+                            run_model_error),
+    "high_com": Scenario("high_com", HighComOptions, draw_high_com, run_high_com),
+    "stand_push": Scenario("stand_push", StandPushOptions, draw_none, run_stand_push),
 }
 
 
-def scenario_config(name: str, overrides: dict | None = None) -> dict:
-    """The scenario's configuration: its defaults updated by ``overrides``."""
+def options_class(name: str) -> type:
+    """The options dataclass (tree section ``scenario``) of campaign scenario ``name``."""
     if name not in SCENARIOS:
-        raise ValueError(f"unknown scenario {name!r}; choose one of {sorted(SCENARIOS)}")
-    cfg = dict(DEFAULTS[name])
-    unknown = set(overrides or {}) - set(cfg)
-    if unknown:
-        raise ValueError(f"unknown option(s) {sorted(unknown)} for scenario {name!r}")
-    cfg.update(overrides or {})
-    return cfg
+        raise ConfigError(f"unknown scenario {name!r}; choose one of {sorted(SCENARIOS)}")
+    return SCENARIOS[name].options
+
+
+def draw(name: str, trial: int, seed: int, config: RunConfig) -> dict:
+    """Trial ``trial``'s disturbance of scenario ``name`` (the same for every controller)."""
+    scenario = SCENARIOS[name]
+    if scenario.draw is draw_model_error:
+        return draw_model_error(trial, seed, config.scenario, config.robot)
+    return scenario.draw(trial, seed, config.scenario)

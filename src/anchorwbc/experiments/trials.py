@@ -4,15 +4,18 @@ from __future__ import annotations
 
 from typing import Any
 
+from anchorwbc.config import tree_from_dict
 from anchorwbc.experiments.runner import TrialSpec
 from anchorwbc.experiments.scenarios import SCENARIOS
 
 
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Run ``spec.controller`` on ``spec.scenario`` with the drawn disturbance in
-    ``spec.params["disturbance"]`` and the scenario configuration ``spec.params["config"]``."""
+    ``spec.params["disturbance"]`` and the campaign's tree ``spec.params["config"]`` (only
+    the trial's controller's section is used)."""
     scenario = SCENARIOS[spec.scenario]
     dist = spec.params["disturbance"]
-    metrics = scenario.run(spec.controller, dist, spec.params["config"])
+    tree = tree_from_dict("campaign", spec.params["config"], scenario=spec.scenario)
+    metrics = scenario.run(tree.for_controller(spec.controller), dist)
     metrics["disturbance"] = dist
     return metrics

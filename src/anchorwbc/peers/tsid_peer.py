@@ -500,7 +500,7 @@ def nominal_dynamics_residual(nominal: NominalModel, q: np.ndarray, v: np.ndarra
 
 
 # -- replay and comparison ---------------------------------------------------------------------
-def compare(states: Sequence, control_rate: float = 1000.0,
+def compare(states: Sequence, config: StandardConfig,
             progress: Callable[[str], None] | None = None, block: int = 250) -> dict:
     """Replay recorded standard-controller states through a fresh standard controller and
     the TSID peer; timings [µs] and agreement of the solutions.
@@ -511,7 +511,8 @@ def compare(states: Sequence, control_rate: float = 1000.0,
     fresh instances: each runs with warm caches, as in a loop that does nothing else; the
     alternation cancels slow drifts of the machine's load between the two).
 
-    ``states``: objects with ``q``, ``v``, ``t`` and ``ref`` (``bench.RecordedState``)."""
+    ``states``: objects with ``q``, ``v``, ``t`` and ``ref`` (``bench.RecordedState``);
+    ``config``: the standard controller's section of the tree (its rate, gains, weights)."""
     from dataclasses import replace  # noqa: PLC0415
 
     from anchorwbc.bench import percentiles  # noqa: PLC0415
@@ -519,17 +520,15 @@ def compare(states: Sequence, control_rate: float = 1000.0,
     from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
 
     desc = valkyrie()
-    ours = make_controller("standard", NominalModel(desc))
-    ours.config = replace(ours.config, control_rate=control_rate)
-    ours.control_dt = 1.0 / control_rate
     nominal = NominalModel(desc)
     equivalence = check_equivalence(nominal)
-    peer = TsidStandardPeer(NominalModel(desc), ours.config)
+    peer = TsidStandardPeer(NominalModel(desc), config)
     zeroed = []
-    if not peer.represents_tau_regularisation and ours.config.weights.reg_tau > 0.0:
+    if not peer.represents_tau_regularisation and config.weights.reg_tau > 0.0:
         # common subset: our standard QP without the task TSID cannot represent
-        ours.config = replace(ours.config, weights=replace(ours.config.weights, reg_tau=0.0))
+        config = replace(config, weights=replace(config.weights, reg_tau=0.0))
         zeroed.append("τ regularisation (reg_tau = 0 in our standard controller)")
+    ours = make_controller("standard", NominalModel(desc), config)
     n = len(states)
     keys = ("update_us", "problem_us", "solve_us", "decode_us", "step_us")
     tsid_t = {k: np.full(n, np.nan) for k in keys}
@@ -604,8 +603,7 @@ def _blocked_replay(states: Sequence, config, block: int) -> dict:
     from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
 
     desc = valkyrie()
-    ours = make_controller("standard", NominalModel(desc), config=config)
-    ours.control_dt = 1.0 / config.control_rate
+    ours = make_controller("standard", NominalModel(desc), config)
     peer = TsidStandardPeer(NominalModel(desc), config)
     n = len(states)
     ours_us, tsid_us = np.full(n, np.nan), np.full(n, np.nan)

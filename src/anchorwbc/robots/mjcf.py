@@ -44,16 +44,23 @@ class TerrainBox:
 
 @dataclass(frozen=True)
 class ContactParams:
-    """Ground contact of the world model.
+    """Ground contact of the world model (its values: :class:`anchorwbc.world.WorldConfig`).
 
     ``friction`` is the Coulomb coefficient μ of the foot-ground contact (MuJoCo combines two
     geoms' friction by the maximum, the robot's geoms carry the same value).  ``solref`` is
     MuJoCo's contact time constant [s] and damping ratio; ``solimp`` its impedance.
     """
 
-    friction: float = 0.7
-    solref: tuple[float, float] = (0.005, 1.0)
-    solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+    friction: float
+    solref: tuple[float, float]
+    solimp: tuple[float, float, float]
+
+
+def default_contact() -> ContactParams:
+    """The world's default contact (:class:`anchorwbc.world.WorldConfig` owns the values)."""
+    from anchorwbc.world import WorldConfig  # noqa: PLC0415 - world imports this module
+
+    return WorldConfig().contact
 
 
 def _fmt(values) -> str:
@@ -171,7 +178,7 @@ def build_mjcf(
 
     ``terrain`` boxes are added to the world flavour as static geoms of the ground's
     collision class (named ``terrain_<i>``)."""
-    contact = contact or ContactParams()
+    contact = contact or default_contact()
     root = ET.Element("mujoco", {"model": desc.name if world else f"{desc.name}_nominal"})
     ET.SubElement(root, "compiler", {"angle": "radian", "inertiafromgeom": "false",
                                       "autolimits": "true"})

@@ -18,15 +18,20 @@ Reference profiles:
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
-from anchorwbc.controllers import ControlReference, ProposedConfig, make_controller
+from anchorwbc.config.tree import RunConfig, strict_json
+from anchorwbc.config.types import Positive
+from anchorwbc.controllers import ControlReference, make_controller
+from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.recorder import Recorder
-from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.robots import robot_description
+from anchorwbc.robots.description import SIDES
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import RobotState, World, WorldConfig
 
@@ -34,26 +39,32 @@ PAPER_TARGET = (-0.01, 0.05, 0.85)
 
 
 @dataclass
-class StandConfig:
-    seconds: float = 4.0
+class StandOptions:
+    """Options of the standing scenario (section ``scenario`` of ``anchorwbc stand``)."""
+
+    seconds: Positive = 4.0  # s
     target: tuple[float, float, float] | None = PAPER_TARGET  # m, feet frame; None: hold
-    reference: str = "smooth"  # "smooth" | "step"
-    transition_s: float = 1.0
-    controller: str = "proposed"
-    world_rate: float = 1000.0  # Hz
-    controller_config: ProposedConfig | None = None  # None: the controller's defaults
-    world_config: WorldConfig | None = None  # disturbances (e.g. pushes)
+    reference: Literal["smooth", "step"] = "smooth"
+    transition_s: Positive = 1.0  # s, duration of the smooth transition
 
     def validate(self) -> None:
-        if self.seconds <= 0:
+        if not self.seconds > 0:
             raise ValueError("seconds must be positive")
         if self.reference not in ("smooth", "step"):
             raise ValueError("reference must be 'smooth' or 'step'")
-        if self.transition_s <= 0:
+        if not self.transition_s > 0:
             raise ValueError("transition_s must be positive")
-        rate = self.controller_config.control_rate if self.controller_config else 200.0
-        if self.world_rate < rate:
-            raise ValueError("the world must step at least as fast as the controller")
+
+
+def stand_tree(options: StandOptions | None = None, controller: str = "proposed",
+               controller_config=None, world: WorldConfig | None = None) -> RunConfig:
+    """A standing run's tree from Python objects (defaults elsewhere); e.g.
+    ``run_stand(stand_tree(StandOptions(seconds=2.0)))``."""
+    from anchorwbc.controllers import config_class  # noqa: PLC0415
+
+    ccfg = controller_config if controller_config is not None else config_class(controller)()
+    return RunConfig(scenario=options or StandOptions(), controllers={controller: ccfg},
+                     world=world, command="stand")
 
 
 def min_jerk(s: float) -> tuple[float, float]:
@@ -80,35 +91,33 @@ class StandReference:
 
 @dataclass
 class StandRun:
-    config: StandConfig
+    config: RunConfig
     result: RunResult
     summary: dict
     target_world: np.ndarray
     controller: object = None
 
 
-def run_stand(config: StandConfig | None = None, media=None) -> StandRun:
-    """Run the standing scenario and summarise it."""
-    config = config or StandConfig()
-    config.validate()
-    desc = valkyrie()
-    world_config = replace(config.world_config or WorldConfig(),
-                           timestep=1.0 / config.world_rate)
-    world = World(desc, world_config)
-    model = NominalModel(desc)
-    kwargs = {"config": config.controller_config} if config.controller_config else {}
-    controller = make_controller(config.controller, model, **kwargs)
+def run_stand(config: RunConfig | None = None, media=None) -> StandRun:
+    """Run the standing scenario of a resolved tree and summarise it."""
+    config = config or stand_tree()
+    options: StandOptions = config.scenario
+    options.validate()
+    name, ccfg = config.only_controller()
+    desc = robot_description(config.robot)
+    world = World(desc, config.world)
+    controller = make_controller(name, NominalModel(desc), ccfg)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
-    if config.target is None:
+    if options.target is None:
         target = world.com()
     else:
-        target = feet_mid + np.asarray(config.target, dtype=float)
-    reference = StandReference(world.com(), target, config.reference, config.transition_s)
+        target = feet_mid + np.asarray(options.target, dtype=float)
+    reference = StandReference(world.com(), target, options.reference, options.transition_s)
     recorder = Recorder()
     observer = media.attach(world) if media is not None else None
     try:
-        result = run_closed_loop(world, controller, reference, config.seconds, recorder,
-                                 observer=observer)
+        result = run_closed_loop(world, controller, reference, options.seconds, recorder,
+                                 observer=observer, estimator=make_estimator(config.estimator))
     finally:
         if media is not None:
             media.close()
@@ -117,10 +126,11 @@ def run_stand(config: StandConfig | None = None, media=None) -> StandRun:
     return StandRun(config, result, summary, target, controller)
 
 
-def _meta(controller, config: StandConfig) -> dict:
+def _meta(controller, config: RunConfig) -> dict:
     meta = {"scenario": "stand", "controller": controller.name,
-            "reference": config.reference, "control_rate": controller.config.control_rate,
-            "world_rate": config.world_rate}
+            "reference": config.scenario.reference,
+            "control_rate": controller.config.control_rate, "world_rate": config.world.rate,
+            "config": json.dumps(config.to_dict(), allow_nan=False)}
     if hasattr(controller, "alpha"):
         meta.update(alpha=controller.alpha, alpha_upper_schur=controller.alpha_bounds.schur,
                     alpha_upper_damping=controller.alpha_bounds.damping,
@@ -207,15 +217,8 @@ def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = {"log": run.result.recorder.save(out / "log.npz"),
              "summary": out / "summary.json", "figure": out / "stand.png"}
-    summary = {**run.summary, "config": _config_dict(run.config),
+    summary = {**run.summary, "config": run.config.to_dict(),
                "target_world_m": run.target_world.tolist()}
-    paths["summary"].write_text(json.dumps(summary, indent=2))
+    paths["summary"].write_text(json.dumps(strict_json(summary), indent=2, allow_nan=False))
     plot_stand(run.result.recorder.arrays(), run.target_world, paths["figure"])
     return paths
-
-
-def _config_dict(config: StandConfig) -> dict:
-    d = asdict(config)
-    d["target"] = None if config.target is None else list(config.target)
-    d.pop("world_config", None)
-    return d

@@ -18,13 +18,18 @@ code), width 0.276 m, 1.0 s single and 1.0 s double support, swing apex 0.10 m, 
 
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
+from anchorwbc.config.tree import RunConfig, strict_json
+from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.controllers import ControlReference, make_controller
-from anchorwbc.controllers.wbc import WbcConfig
+from anchorwbc.controllers.base import Controller
+from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.planning.footsteps import FootstepPlan, curved_plan, load_plan
 from anchorwbc.planning.gait import GaitSchedule, GaitSegment
@@ -32,7 +37,8 @@ from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.planning.swing import SwingTrajectory
 from anchorwbc.qp.context import SwingTarget
 from anchorwbc.recorder import Recorder, max_ignoring_nan
-from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.robots import robot_description
+from anchorwbc.robots.description import SIDES
 from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import RobotState, World, WorldConfig
@@ -40,35 +46,57 @@ from anchorwbc.world import RobotState, World, WorldConfig
 
 @dataclass(frozen=True)
 class GaitParams:
-    n_steps: int = 8
-    step_length: float = 0.5  # m, swing-foot travel of a full step
-    step_width: float = 0.276  # m
-    single_support: float = 1.0  # s
-    double_support: float = 1.0  # s
-    initial_double_support: float = 1.0  # s
-    final_double_support: float = 2.0  # s
-    apex_height: float = 0.10  # m
-    com_height: float = 1.00  # m above the ground
-    blend_time: float = 0.1  # s, contact-force ramp before lift-off and after touchdown
+    """The generated plan's gait (section ``gait`` of the configuration tree)."""
+
+    n_steps: PositiveInt = 8
+    step_length: NonNegative = 0.5  # m, swing-foot travel of a full step
+    step_width: Positive = 0.276  # m
+    single_support: Positive = 1.0  # s
+    double_support: Positive = 1.0  # s
+    initial_double_support: Positive = 1.0  # s
+    final_double_support: Positive = 2.0  # s
+    apex_height: Positive = 0.10  # m
+    com_height: Positive = 1.00  # m above the ground
+    blend_time: NonNegative = 0.1  # s, contact-force ramp before lift-off and after touchdown
 
 
-PRESETS: dict[str, GaitParams] = {
-    "default": GaitParams(),
-    "fast": GaitParams(step_length=0.4, single_support=0.8, double_support=0.2),
+#: Named gaits (``walk --preset``): the fields each one changes from :class:`GaitParams`.
+PRESETS: dict[str, dict[str, float]] = {
+    "default": {},
+    "fast": {"step_length": 0.4, "single_support": 0.8, "double_support": 0.2},
 }
 
 
+def preset_values(name: str) -> dict[str, float]:
+    """The gait fields preset ``name`` sets (see :data:`PRESETS`)."""
+    return dict(PRESETS[name])
+
+
+def gait_preset(name: str) -> GaitParams:
+    """The :class:`GaitParams` of preset ``name``."""
+    return replace(GaitParams(), **preset_values(name))
+
+
 @dataclass
-class WalkConfig:
-    controller: str = "proposed"
-    gait: GaitParams = field(default_factory=GaitParams)
-    seconds: float | None = None  # default: the whole plan
-    world_rate: float = 1000.0
-    control_rate: float = 200.0
-    early_touchdown: bool = False
-    controller_config: WbcConfig | None = None
+class WalkOptions:
+    """Options of the walking scenario (section ``scenario`` of ``anchorwbc walk``)."""
+
+    seconds: Positive | None = None  # s; default: the whole plan
+    early_touchdown: bool = False  # switch a swing foot to stance when it lands early
     turn_per_step: float = 0.0  # rad of heading change per step (curved walking)
     plan_file: str | None = None  # a footstep plan (JSON) instead of the generated one
+
+
+def walk_tree(options: WalkOptions | None = None, controller: str = "proposed",
+              gait: GaitParams | None = None, controller_config=None,
+              world: WorldConfig | None = None) -> RunConfig:
+    """A walking run's tree from Python objects (defaults elsewhere); e.g.
+    ``run_walk(walk_tree(WalkOptions(seconds=4.5), "standard"))``."""
+    from anchorwbc.controllers import config_class  # noqa: PLC0415
+
+    ccfg = controller_config if controller_config is not None else config_class(controller)()
+    return RunConfig(scenario=options or WalkOptions(), controllers={controller: ccfg},
+                     gait=gait, world=world, command="walk")
 
 
 def _rz(yaw: float) -> np.ndarray:
@@ -187,46 +215,49 @@ class WalkReference:
 
 @dataclass
 class WalkRun:
-    config: WalkConfig
+    config: RunConfig
     plan: FootstepPlan
     lip: LipPlan
     result: RunResult
     summary: dict
 
 
-def build_walk(config: WalkConfig, world_config: WorldConfig | None = None):
-    """World, controller, plan, LIP plan, gait and reference of a walking run.
+class WalkSetup(NamedTuple):
+    """What :func:`build_walk` makes of a tree."""
 
-    ``world_config`` carries the world's disturbances (terrain, pushes, masses); its time
-    step is replaced by ``1 / config.world_rate``."""
-    desc = valkyrie()
-    world_config = replace(world_config or WorldConfig(), timestep=1.0 / config.world_rate)
-    world = World(desc, world_config)
-    model = NominalModel(desc)
-    kwargs = {}
-    if config.controller_config is not None:
-        kwargs["config"] = config.controller_config
-    controller = make_controller(config.controller, model, **kwargs)
-    if controller.config.control_rate != config.control_rate:
-        controller.config = replace(controller.config, control_rate=config.control_rate)
-        controller.control_dt = 1.0 / config.control_rate
+    world: World
+    controller: Controller
+    plan: FootstepPlan
+    lip: LipPlan
+    gait: GaitSchedule
+    reference: WalkReference
+
+
+def build_walk(config: RunConfig) -> WalkSetup:
+    """World, controller, plan, LIP plan, gait and reference of a walking run of a tree
+    (one controller; the world section carries the disturbances)."""
+    name, ccfg = config.only_controller()
+    options: WalkOptions = config.scenario
+    desc = robot_description(config.robot)
+    world = World(desc, config.world)
+    controller = make_controller(name, NominalModel(desc), ccfg)
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
-    if config.plan_file is not None:
-        plan = load_plan(config.plan_file)
+    if options.plan_file is not None:
+        plan = load_plan(options.plan_file)
         _check_plan_start(plan, world)
     else:
         plan = curved_plan(
-            config.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
+            options.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
             step_width=g.step_width, single_support=g.single_support,
             double_support=g.double_support, initial_double_support=g.initial_double_support,
             final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
     gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
-                        early_touchdown=config.early_touchdown)
+                        early_touchdown=options.early_touchdown)
     reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
                               controller.control_dt)
-    return world, controller, plan, lip, gait, reference
+    return WalkSetup(world, controller, plan, lip, gait, reference)
 
 
 def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> None:
@@ -240,20 +271,23 @@ def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> No
                 f"the robot's {side} sole at {actual.round(4).tolist()}; start the plan there")
 
 
-def run_walk(config: WalkConfig | None = None, media=None) -> WalkRun:
-    """Run a walk; ``media`` (:class:`anchorwbc.media.RunMedia`) records video/opens a viewer."""
-    config = config or WalkConfig()
+def run_walk(config: RunConfig | None = None, media=None) -> WalkRun:
+    """Run a walk of a resolved tree; ``media`` (:class:`anchorwbc.media.RunMedia`) records
+    video/opens a viewer."""
+    config = config or walk_tree()
     world, controller, plan, lip, gait, reference = build_walk(config)
-    seconds = config.seconds if config.seconds is not None else plan.t_end
+    seconds = config.scenario.seconds
+    seconds = seconds if seconds is not None else plan.t_end
     recorder = Recorder()
     observer = media.attach(world) if media is not None else None
     try:
         result = run_closed_loop(world, controller, reference, seconds, recorder,
-                                 observer=observer)
+                                 observer=observer, estimator=make_estimator(config.estimator))
     finally:
         if media is not None:
             media.close()
-    recorder.meta.update(scenario="walk", controller=controller.name)
+    recorder.meta.update(scenario="walk", controller=controller.name,
+                         config=json.dumps(config.to_dict(), allow_nan=False))
     summary = summarize_walk(recorder, result, plan, gait, controller.control_dt)
     return WalkRun(config, plan, lip, result, summary)
 
@@ -300,8 +334,6 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
 
 def write_outputs(run: WalkRun, out) -> dict:
     """Write ``log.npz``, ``summary.json`` and ``walk.png`` into ``out``."""
-    import json  # noqa: PLC0415
-    from dataclasses import asdict  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
     from anchorwbc.plots import plot_walk  # noqa: PLC0415
@@ -310,13 +342,13 @@ def write_outputs(run: WalkRun, out) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     paths = {"log": run.result.recorder.save(out / "log.npz"),
              "summary": out / "summary.json", "figure": out / "walk.png"}
-    cfg = asdict(run.config)
-    cfg.pop("controller_config", None)
-    paths["summary"].write_text(json.dumps({**run.summary, "config": cfg}, indent=2))
+    summary = strict_json({**run.summary, "config": run.config.to_dict()})
+    paths["summary"].write_text(json.dumps(summary, indent=2, allow_nan=False))
     holds = [(s.side, np.asarray(s.target.position), s.target.yaw) for s in run.plan.steps]
     holds += [(h.side, np.asarray(h.position), h.yaw)
               for h in (run.plan.initial_left, run.plan.initial_right)]
     geometry = run.plan.geometry
+    name = run.config.controller_names[0]
     plot_walk(run.result.recorder.arrays(), holds, (geometry.length, geometry.width),
-              run.lip.zmp, paths["figure"], title=f"Walking, {run.config.controller} controller")
+              run.lip.zmp, paths["figure"], title=f"Walking, {name} controller")
     return paths

@@ -8,18 +8,20 @@ in the corner forces and needs no Ȧ_G v term.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.model import skew_row
 from anchorwbc.qp.context import QPContext
 
 
 @dataclass
 class AngularMomentumTask:
-    weight: float = 0.1
-    gain: float = 10.0  # K [1/s]
-    name: str = "angular momentum"
+    weight: NonNegative = 0.1
+    gain: NonNegative = 10.0  # K [1/s]
+    name: ClassVar[str] = "angular momentum"
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         lay, model = ctx.layout, ctx.model

@@ -7,17 +7,19 @@ enforced the CoM acceleration is linear in the contact forces alone.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.model import GRAVITY
 from anchorwbc.qp.context import QPContext
 
 
 @dataclass
 class ComAccelerationTask:
-    weight: float = 1e3
-    name: str = "CoM acceleration (22)"
+    weight: NonNegative = 1e3
+    name: ClassVar[str] = "CoM acceleration (22)"
 
     def __post_init__(self) -> None:
         self._a: dict[tuple[int, float], np.ndarray] = {}  # constant per layout

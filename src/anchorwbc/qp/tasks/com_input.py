@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.qp.context import QPContext
 
 
 @dataclass
 class ComInputTask:
-    weight: float = 1e6
-    name: str = "CoM-model input (15)"
+    weight: NonNegative = 1e6
+    name: ClassVar[str] = "CoM-model input (15)"
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         if ctx.refs.u2_des is None or ctx.layout.u2.stop == ctx.layout.u2.start:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.qp.context import QPContext
 
 
@@ -24,10 +26,10 @@ def rotation_error(r_des: np.ndarray, r: np.ndarray, out: np.ndarray | None = No
 
 @dataclass
 class TorsoOrientationTask:
-    weight: float = 10.0
-    kp: float = 100.0  # 1/s^2
-    kd: float = 20.0  # 1/s
-    name: str = "torso orientation"
+    weight: NonNegative = 10.0
+    kp: NonNegative = 100.0  # 1/s^2
+    kd: NonNegative = 20.0  # 1/s
+    name: ClassVar[str] = "torso orientation"
 
     def __post_init__(self) -> None:
         self._err, self._quat = np.empty(3), np.empty(4)

@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.qp.context import QPContext
 
 
 @dataclass
 class PostureTask:
-    weight: float = 1.0
-    kp: float = 50.0  # 1/s^2
-    kd: float = 14.0  # 1/s
-    name: str = "posture"
+    weight: NonNegative = 1.0
+    kp: NonNegative = 50.0  # 1/s^2
+    kd: NonNegative = 14.0  # 1/s
+    name: ClassVar[str] = "posture"
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         model, lay = ctx.model, ctx.layout

@@ -8,21 +8,23 @@ a_lin = a_ff + Kp (p_des − p) + Kd (v_des − v) and a_ang = α_ff + Kp_r log(
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc.config.types import NonNegative
 from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.tasks.orientation import rotation_error
 
 
 @dataclass
 class SwingFootTask:
-    weight: float = 100.0
-    kp: float = 400.0  # 1/s^2
-    kd: float = 40.0  # 1/s
-    kp_rot: float = 200.0
-    kd_rot: float = 28.0
-    name: str = "swing foot (16)"
+    weight: NonNegative = 100.0
+    kp: NonNegative = 400.0  # 1/s^2
+    kd: NonNegative = 40.0  # 1/s
+    kp_rot: NonNegative = 200.0
+    kd_rot: NonNegative = 28.0
+    name: ClassVar[str] = "swing foot (16)"
 
     def __post_init__(self) -> None:
         self._quat = np.empty(4)

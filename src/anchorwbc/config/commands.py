@@ -1,0 +1,90 @@
+"""Which tree each command resolves: its scenario options, its own default layer, and the
+named presets.
+
+Commands: ``stand`` (:class:`~anchorwbc.scenarios.stand.StandOptions`), ``walk``
+(:class:`~anchorwbc.scenarios.walk.WalkOptions`), ``bench``
+(:class:`~anchorwbc.bench.BenchOptions`; its own defaults run every controller at 1 kHz),
+``campaign SCENARIO`` (that campaign scenario's options class, see
+:mod:`anchorwbc.experiments.scenarios`) and ``reproduce`` (no scenario options: each of its
+campaigns takes its scenario's defaults; the shared sections apply to all of them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from anchorwbc.config.tree import ConfigError, Layer, RunConfig, Schema, make_schema, resolve
+
+COMMANDS = ("stand", "walk", "bench", "campaign", "reproduce")
+
+#: The benchmark's own defaults: control and world at 1 kHz (docs/performance.md).
+BENCH_CONTROL_RATE = 1000.0  # Hz
+
+
+@dataclass
+class NoOptions:
+    """A command without scenario options of its own (``reproduce``)."""
+
+
+def scenario_class(command: str, scenario: str | None = None) -> type:
+    """The options dataclass of ``command`` (and of ``scenario`` for ``campaign``)."""
+    if command == "stand":
+        from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
+
+        return StandOptions
+    if command == "walk":
+        from anchorwbc.scenarios.walk import WalkOptions  # noqa: PLC0415
+
+        return WalkOptions
+    if command == "bench":
+        from anchorwbc.bench import BenchOptions  # noqa: PLC0415
+
+        return BenchOptions
+    if command == "campaign":
+        from anchorwbc.experiments.scenarios import options_class  # noqa: PLC0415
+
+        return options_class(scenario or "")
+    if command == "reproduce":
+        return NoOptions
+    raise ConfigError(f"unknown command {command!r}; commands with a tree: "
+                      f"{', '.join(COMMANDS)}")
+
+
+def command_defaults(command: str, controllers: Sequence[str]) -> list[Layer]:
+    """The command's own default layer(s), applied before presets and user layers."""
+    if command == "bench":
+        return [Layer("bench defaults", {"controllers": {
+            name: {"control_rate": BENCH_CONTROL_RATE} for name in controllers}})]
+    return []
+
+
+def gait_preset_layer(name: str) -> Layer:
+    """The walking gait preset ``name`` (``default`` or ``fast``) as a layer."""
+    from anchorwbc.scenarios.walk import PRESETS, preset_values  # noqa: PLC0415
+
+    if name not in PRESETS:
+        raise ConfigError(f"unknown gait preset {name!r}; presets: {', '.join(PRESETS)}")
+    return Layer(f"--preset {name}", {"gait": preset_values(name)})
+
+
+def schema_for(command: str, controllers: Sequence[str],
+               scenario: str | None = None) -> Schema:
+    return make_schema(command if scenario is None else f"{command} {scenario}",
+                       scenario_class(command, scenario), controllers)
+
+
+def resolve_command(command: str, controllers: Sequence[str], layers: Sequence[Layer] = (),
+                    scenario: str | None = None) -> RunConfig:
+    """Resolve the tree of ``command`` running ``controllers`` with the user's ``layers``
+    (presets, ``--config``, flags, ``--set``) over the command's defaults."""
+    schema = schema_for(command, controllers, scenario)
+    return resolve(schema, [*command_defaults(command, controllers), *layers])
+
+
+def tree_from_dict(command: str, data: Mapping[str, Any],
+                   scenario: str | None = None) -> RunConfig:
+    """Rebuild a stored tree (e.g. a campaign's, in a worker)."""
+    controllers = list(data.get("controllers", {}))
+    return resolve(schema_for(command, controllers, scenario), [Layer("stored tree", data)])

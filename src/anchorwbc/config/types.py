@@ -1,0 +1,14 @@
+"""Annotated number types of the configuration tree's fields (validated by pydantic when a
+tree is resolved; plain floats at run time)."""
+
+from typing import Annotated
+
+from pydantic import Field
+
+Positive = Annotated[float, Field(gt=0.0)]
+NonNegative = Annotated[float, Field(ge=0.0)]
+Negative = Annotated[float, Field(lt=0.0)]
+Fraction = Annotated[float, Field(gt=0.0, lt=1.0)]  # open interval (0, 1)
+UnitInterval = Annotated[float, Field(gt=0.0, le=1.0)]  # (0, 1]
+PositiveInt = Annotated[int, Field(ge=1)]
+NonNegativeInt = Annotated[int, Field(ge=0)]
