@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from anchorwbc.qp.context import QPContext
 from anchorwbc.config import Layer, resolve_command
+from anchorwbc.qp.context import QPContext
 from anchorwbc.scenarios.walk import build_walk
 
 WARMUP, STEPS = 500, 3000
