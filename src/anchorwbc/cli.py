@@ -40,15 +40,40 @@ def _media(args: argparse.Namespace):
     return media if media.active else None
 
 
-def _run_and_report(run_fn, config, write_outputs, args: argparse.Namespace) -> int:
-    """Run a scenario with the media options, write its outputs, print the summary."""
+def _check_outputs(args: argparse.Namespace, tree) -> None:
+    """The run's output directory and video file, checked before anything runs."""
+    from anchorwbc.outputs import check_output_dir, check_output_file  # noqa: PLC0415
+
+    check_output_dir(args.out, overwrite=args.overwrite, config=tree.to_dict())
+    if args.video:
+        check_output_file(args.video, flag="--video")
+
+
+def _run_and_report(run_fn, tree, write_outputs, args: argparse.Namespace,
+                    seconds: float) -> int:
+    """Run a scenario with a progress line and the media options, write its outputs (also
+    after Ctrl-C: what ran, marked ``interrupted``, exit 130), print the summary."""
+    from anchorwbc.run_progress import RunProgress  # noqa: PLC0415
+
+    progress = RunProgress(seconds, args.command, enabled=not args.no_progress)
     t0 = time.perf_counter()
-    run = run_fn(config, media=_media(args))
+    try:
+        run = run_fn(tree, media=_media(args), on_step=progress)
+    except KeyboardInterrupt:
+        progress.close()
+        print("anchorwbc: interrupted before the first control step; nothing written",
+              file=sys.stderr)
+        return 130
+    progress.close()
     wall = time.perf_counter() - t0
     paths = write_outputs(run, args.out)
     print(json.dumps(run.summary, indent=2))
-    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
+    interrupted = run.summary.get("interrupted", False)
+    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated"
+          f"{' (interrupted)' if interrupted else ''}; wrote "
           f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    if interrupted:
+        return 130
     return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
 
 
@@ -96,23 +121,44 @@ def _cmd_stand(args: argparse.Namespace) -> int:
     from anchorwbc.scenarios.stand import run_stand, write_outputs  # noqa: PLC0415
 
     tree = _tree(args, "stand")
+    _check_outputs(args, tree)
     name, _ = tree.only_controller()
     opts = tree.scenario
     print(f"anchorwbc stand: {name} controller, {opts.seconds:g} s, reference "
           f"{opts.reference}, target {opts.target and list(opts.target)} m (feet frame)",
           file=sys.stderr)
-    return _run_and_report(run_stand, tree, write_outputs, args)
+    return _run_and_report(run_stand, tree, write_outputs, args, opts.seconds)
 
 
 def _cmd_walk(args: argparse.Namespace) -> int:
-    from anchorwbc.scenarios.walk import run_walk, write_outputs  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import check_walk, run_walk, write_outputs  # noqa: PLC0415
 
     tree = _tree(args, "walk")
     name, _ = tree.only_controller()
-    gait = tree.gait
-    print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
-          f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
-    return _run_and_report(run_walk, tree, write_outputs, args)
+    gait, opts = tree.gait, tree.scenario
+    plan = check_walk(tree)  # plan errors before anything
+    if args.export_plan:
+        return _export_plan(tree, args.export_plan)
+    _check_outputs(args, tree)
+    if opts.plan_file:
+        print(f"anchorwbc walk: {name} controller, plan {opts.plan_file} ({plan.n_steps} "
+              f"steps), CoM height {gait.com_height} m", file=sys.stderr)
+    else:
+        print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
+              f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
+    seconds = opts.seconds if opts.seconds is not None else float(plan.t_end)
+    return _run_and_report(run_walk, tree, write_outputs, args, seconds)
+
+
+def _export_plan(tree, path: str) -> int:
+    from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import export_plan  # noqa: PLC0415
+
+    check_output_file(path, flag="--export-plan")
+    plan = export_plan(tree, path)
+    print(f"wrote {path}: {plan.n_steps} steps, {plan.t_end:g} s (walk it with --plan {path})",
+          file=sys.stderr)
+    return 0
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
@@ -175,6 +221,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
 
     tree = _tree(args, "bench")
+    if args.json:
+        from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+
+        check_output_file(args.json, flag="--json")
     opts = tree.scenario
     rates = "/".join(f"{c.control_rate:g}" for c in tree.controllers.values())
     print(f"anchorwbc bench: {', '.join(tree.controller_names)} at {rates} Hz, "
@@ -297,6 +347,14 @@ def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
     bench.set_defaults(func=_cmd_bench, aliases=BENCH_ALIASES)
 
 
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fail-on-fall", action="store_true",
+                   help="exit 1 if the robot fell (default: exit 0, the summary says 'fell')")
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into --out even if it holds another run's outputs")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+
+
 def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
     from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
 
@@ -316,7 +374,7 @@ def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
                             f"({' '.join(f'{x:g}' for x in default_of(d, 'target'))})")
     stand.add_argument("--controller", default="proposed",
                        help="registered controller: proposed (default), standard, ...")
-    stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_run_options(stand)
     aliases = add_controller_flags(stand)
     add_tree_options(stand)
     _add_media_options(stand)
@@ -357,8 +415,11 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> None:
                            "anchorwbc.planning.footsteps) instead of the generated one")
     walk.add_argument("--early-touchdown", action="store_const", const=True, default=None,
                       help="switch a swing foot to stance when it touches down early")
+    walk.add_argument("--export-plan", metavar="PLAN.json",
+                      help="write the footstep plan of the gait options (at the robot's feet) "
+                           "to a JSON file and exit without walking")
     walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
-    walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_run_options(walk)
     aliases = add_controller_flags(walk)
     add_tree_options(walk)
     _add_media_options(walk)
@@ -407,8 +468,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except (ValueError, RuntimeError) as exc:
-        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        print(f"anchorwbc: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters (newlines of user input, ...) escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 if __name__ == "__main__":

@@ -31,38 +31,88 @@ Columns (one row per control step; SI units):
 ``left_tilt``       (N,)     angle of the left sole's normal to the vertical [rad]
 ==================  =======  ==========================================================
 
-Scalars of the run (α, its bounds, β, …) are stored in the file under ``meta_*`` keys.
+Scalars of the run (α, its bounds, β, …) are stored in the file under ``meta_*`` keys, and
+``meta_log_stride``: 1, or the thinning factor of a very long run (see :class:`Recorder`).
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+#: Rows kept before the log is thinned (2^17: 11 min of control at 200 Hz, about 100 MB).
+MAX_ROWS = 2**17
+
 
 class Recorder:
-    """Accumulates rows of named values; arrays are stacked on :meth:`arrays`."""
+    """Accumulates rows of named values in preallocated arrays (:meth:`arrays`).
 
-    def __init__(self) -> None:
-        self._cols: dict[str, list] = defaultdict(list)
+    Memory is bounded: when ``max_rows`` rows are held, every other row is dropped and from
+    then on only every ``stride``-th appended row is kept (``stride`` doubles each time).
+    Rows stay evenly spaced, so an integral over the log is ``sum(column) * dt * stride``;
+    runs shorter than ``max_rows`` control steps keep every row (``stride == 1``)."""
+
+    def __init__(self, max_rows: int = MAX_ROWS) -> None:
+        if max_rows < 2:
+            raise ValueError(f"max_rows must be >= 2, got {max_rows}")
+        self._cols: dict[str, np.ndarray] = {}
+        self._n = 0  # rows held
+        self._seen = 0  # rows appended
+        self.max_rows = int(max_rows)
+        self.stride = 1
         self.meta: dict[str, float | str] = {}
 
     def append(self, **values) -> None:
+        """Add one row (a row is only counted once all its values are written, so an
+        interrupt during the call leaves the log consistent)."""
+        seen, self._seen = self._seen, self._seen + 1
+        if seen % self.stride:
+            return
+        if self._n == self.max_rows:
+            self._thin()
+        if not self._cols:
+            self._allocate(values)
+        elif self._n == len(next(iter(self._cols.values()))):
+            self._grow()
+        n = self._n
         for key, value in values.items():
-            self._cols[key].append(np.copy(value))
+            self._cols[key][n] = value
+        self._n = n + 1
+
+    def _allocate(self, values: dict) -> None:
+        cap = min(1024, self.max_rows)
+        for key, value in values.items():
+            arr = np.asarray(value)
+            dtype = np.int64 if arr.dtype.kind in "biu" else np.float64
+            self._cols[key] = np.zeros((cap, *arr.shape), dtype=dtype)
+
+    def _grow(self) -> None:
+        for key, buf in self._cols.items():
+            new = np.zeros((min(2 * len(buf), self.max_rows), *buf.shape[1:]), dtype=buf.dtype)
+            new[:len(buf)] = buf
+            self._cols[key] = new
+
+    def _thin(self) -> None:
+        """Keep every other row and double the stride (see the class docstring)."""
+        keep = (self._n + 1) // 2
+        for buf in self._cols.values():
+            buf[:keep] = buf[0:self._n:2]
+        self._n = keep
+        self.stride *= 2
 
     def __len__(self) -> int:
-        return len(self._cols["t"]) if "t" in self._cols else 0
+        return self._n
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.asarray(v) for k, v in self._cols.items()}
+        """Each column's rows (copies), stacked: (N,) or (N, k)."""
+        return {k: v[:self._n].copy() for k, v in self._cols.items()}
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        meta = {f"meta_{k}": np.asarray(v) for k, v in self.meta.items()}
+        meta = {f"meta_{k}": np.asarray(v) for k, v in
+                {**self.meta, "log_stride": self.stride}.items()}
         np.savez_compressed(path, **self.arrays(), **meta)
         return path
 

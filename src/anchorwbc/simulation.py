@@ -53,6 +53,7 @@ class RunResult:
     fall_time: float | None
     qp_failures: int
     world: World | None = None
+    interrupted: bool = False  # Ctrl-C ended the run early (what ran is recorded)
 
 
 def run_closed_loop(
@@ -73,38 +74,62 @@ def run_closed_loop(
     The controller sees ``estimator(state)`` (default: the true state); the reference
     (planner) sees the true state's contact flags.  ``stop_when(world)`` ends the run early
     (e.g. a success condition); ``observer(world)`` is called after every control period
-    (video capture, viewer sync)."""
+    (video capture, viewer sync).  A ``KeyboardInterrupt`` (Ctrl-C) ends the run after the
+    last completed control period, with ``interrupted`` set.
+
+    Raises:
+        ValueError: ``seconds`` is not finite or shorter than one control period."""
     recorder = Recorder() if recorder is None else recorder
     criteria = criteria or FallCriteria()
     substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
     estimate = estimator or (lambda s: s)
     state = estimate(world.state())
     controller.reset(state.q, state.v, state.t)
-    n_steps = int(round(seconds / (substeps * world.model.opt.timestep)))
-    fell, reason, fall_time, failures = False, None, None, 0
-    for _ in range(n_steps):
-        state = world.state()
-        ref = reference(state.t, state)
-        seen = estimate(state)
-        out = controller.step(seen.q, seen.v, seen.t, ref)
-        failures += int(out.fallback)
-        _record(recorder, world, state, ref, out)
-        if on_step is not None:
-            on_step(state.t, out)
-        if not out.ok:
-            fell, reason, fall_time = True, f"controller failure: {out.status}", state.t
-            break
-        world.step(out.tau, substeps)
-        if observer is not None:
-            observer(world)
-        reason = fall_reason(world, criteria)
-        if reason is not None:
-            fell, fall_time = True, world.time
-            if stop_on_fall:
+    period = substeps * world.model.opt.timestep
+    if not np.isfinite(seconds) or seconds < period * (1.0 - 1e-9):
+        raise ValueError(f"the run's duration {seconds:g} s is shorter than one control period "
+                         f"({period:g} s)" if np.isfinite(seconds) else
+                         f"the run's duration must be finite, got {seconds}")
+    n_steps = int(round(seconds / period))
+    loop = _Loop()
+    try:
+        for _ in range(n_steps):
+            state = world.state()
+            ref = reference(state.t, state)
+            seen = estimate(state)
+            out = controller.step(seen.q, seen.v, seen.t, ref)
+            loop.failures += int(out.fallback)
+            _record(recorder, world, state, ref, out)
+            if on_step is not None:
+                on_step(state.t, out)
+            if not out.ok:
+                loop.fall(f"controller failure: {out.status}", state.t)
                 break
-        if stop_when is not None and stop_when(world):
-            break
-    return RunResult(recorder, fell, reason, fall_time, failures, world)
+            world.step(out.tau, substeps)
+            if observer is not None:
+                observer(world)
+            loop.reason = fall_reason(world, criteria)
+            if loop.reason is not None:
+                loop.fall(loop.reason, world.time)
+                if stop_on_fall:
+                    break
+            if stop_when is not None and stop_when(world):
+                break
+    except KeyboardInterrupt:  # the recorder only counts complete rows
+        loop.interrupted = True
+    return RunResult(recorder, loop.fell, loop.reason, loop.fall_time, loop.failures, world,
+                     loop.interrupted)
+
+
+class _Loop:
+    """Mutable outcome of the control loop (so that Ctrl-C keeps what happened)."""
+
+    def __init__(self) -> None:
+        self.fell, self.reason, self.fall_time = False, None, None
+        self.failures, self.interrupted = 0, False
+
+    def fall(self, reason: str, t: float) -> None:
+        self.fell, self.reason, self.fall_time = True, reason, t
 
 
 def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReference,

@@ -165,3 +165,21 @@ def test_early_touchdown_on_a_raised_foothold():
     assert event.side == plan.steps[0].side
     assert event.t < plan.steps[0].t_touchdown
     assert abs(event.position[2] - 0.02) < 0.005
+
+
+@pytest.mark.parametrize("name, argv", [
+    ("valkyrie_default.json", []),
+    ("valkyrie_fast_curve.json", ["--preset", "fast", "--turn", "10"]),
+])
+def test_sample_plans_are_the_exported_ones(tmp_path, name, argv):
+    """examples/plans/ holds what ``walk --export-plan`` writes (the files stay in sync) and
+    they load as plans that start at the robot's feet."""
+    from pathlib import Path
+
+    from anchorwbc.planning.footsteps import load_plan
+
+    sample = Path(__file__).parents[2] / "examples" / "plans" / name
+    exported = tmp_path / name
+    assert main(["walk", *argv, "--export-plan", str(exported)]) == 0
+    assert json.loads(exported.read_text()) == json.loads(sample.read_text())
+    assert load_plan(sample).n_steps == 8

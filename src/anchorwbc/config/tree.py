@@ -391,6 +391,18 @@ def _check_robot(value: Any) -> str:
     return value
 
 
+def _check_duration(cfg: RunConfig) -> None:
+    """A run lasts at least one control period of every controller."""
+    seconds = getattr(cfg.scenario, "seconds", None)
+    if seconds is None:
+        return
+    for name, ccfg in cfg.controllers.items():
+        period = 1.0 / float(getattr(ccfg, "control_rate", math.inf))
+        if seconds < period * (1.0 - RATE_TOLERANCE):
+            raise ConfigError(f"scenario.seconds = {seconds:g}: shorter than one control "
+                              f"period of controllers.{name} ({period:g} s)")
+
+
 def _check_robot_names(cfg: RunConfig) -> None:
     """Bodies named in the world section (pushes, mass changes) exist on the robot."""
     from anchorwbc.robots import robot_description  # noqa: PLC0415
@@ -440,6 +452,7 @@ def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
     cfg = RunConfig(scenario=scenario, controllers=controllers, robot=robot,
                     command=schema.command, **sections)
     _check_rates(cfg)
+    _check_duration(cfg)
     _check_robot_names(cfg)
     return cfg
 

@@ -177,7 +177,8 @@ def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> s
     """Human-readable multi-line summary of a finished (or interrupted) campaign."""
     lines = [
         f"campaign {summary.campaign_id} ({scenario}) in {db}",
-        f"  trials: {summary.total} requested, {summary.skipped} already recorded, "
+        f"  {summary.total // max(len(summary.counts), 1)} trials x {len(summary.counts)} "
+        f"controllers = {summary.total} runs requested: {summary.skipped} already recorded, "
         f"{summary.ran} run now, {summary.errors} crashed",
     ]
     for name, (succ, recorded) in summary.counts.items():

@@ -19,7 +19,7 @@ def run_metrics(result, controller, wall_time_s: float) -> dict:
     metrics = {
         "failure_reason": result.fall_reason,
         "fall_time_s": result.fall_time,
-        "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * dt * result.recorder.stride),
         "max_com_error_m": max_ignoring_nan(a["com_error"]),
         "max_output_error_m": max_ignoring_nan(a["output_error"]),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),

@@ -384,28 +384,74 @@ class FootstepPlan:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FootstepPlan:
-        """Inverse of :meth:`to_dict`; raises ``ValueError`` on a malformed document."""
+        """Inverse of :meth:`to_dict`; raises ``ValueError`` (one line, naming what is wrong)
+        on a malformed document."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a footstep plan is a JSON object with 'initial', 'steps' and "
+                             f"'t_end', got a {type(data).__name__}")
         if data.get("format", FORMAT_NAME) != FORMAT_NAME:
             raise ValueError(f"not a footstep plan: format={data.get('format')!r}")
-        if int(data.get("version", FORMAT_VERSION)) != FORMAT_VERSION:
-            raise ValueError(f"unsupported footstep plan version {data.get('version')!r}")
+        if data.get("version", FORMAT_VERSION) != FORMAT_VERSION:
+            raise ValueError(f"unsupported footstep plan version {data.get('version')!r} "
+                             f"(this is version {FORMAT_VERSION})")
         try:
-            init = data["initial"]
-            steps = [
-                (s["side"], s["t_liftoff"], s["t_touchdown"], s["position"], s.get("yaw", 0.0))
-                for s in data["steps"]
-            ]
-            return cls.from_poses(
-                left=(init["left"]["position"], init["left"].get("yaw", 0.0)),
-                right=(init["right"]["position"], init["right"].get("yaw", 0.0)),
-                steps=steps,
-                t_end=data["t_end"],
-                t_start=data.get("t_start", 0.0),
-                geometry=FootGeometry(**data.get("geometry", {})),
-                limits=StepLimits(**data.get("limits", {})),
-            )
-        except (KeyError, TypeError) as err:
-            raise ValueError(f"malformed footstep plan document: {err!r}") from err
+            return _plan_from_document(cls, data)
+        except KeyError as err:
+            raise ValueError(f"malformed footstep plan: missing key {err}") from None
+        except (TypeError, AttributeError, IndexError, OverflowError) as err:
+            raise ValueError(f"malformed footstep plan: {err}") from None
+
+
+def _number(value: Any, what: str) -> float:
+    """A JSON number (not a string, not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"malformed footstep plan: {what} must be a number, got {value!r}")
+    return float(value)
+
+
+def _position(value: Any, what: str) -> list[float]:
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValueError(f"malformed footstep plan: {what} must be a list of 3 numbers, "
+                         f"got {value!r}")
+    return [_number(x, what) for x in value]
+
+
+def _pose(entry: Any, what: str) -> tuple[list[float], float]:
+    if not isinstance(entry, dict):
+        raise ValueError(f"malformed footstep plan: {what} must be an object with 'position' "
+                         f"(and 'yaw'), got {entry!r}")
+    return (_position(entry["position"], f"{what}.position"),
+            _number(entry.get("yaw", 0.0), f"{what}.yaw"))
+
+
+def _plan_from_document(cls: type[FootstepPlan], data: dict[str, Any]) -> FootstepPlan:
+    init = data["initial"]
+    if not isinstance(init, dict):
+        raise ValueError("malformed footstep plan: 'initial' must be an object with 'left' and "
+                         "'right'")
+    raw_steps = data["steps"]
+    if not isinstance(raw_steps, list):
+        raise ValueError(f"malformed footstep plan: 'steps' must be a list, got {raw_steps!r}")
+    steps = []
+    for k, s in enumerate(raw_steps):
+        if not isinstance(s, dict):
+            raise ValueError(f"malformed footstep plan: steps[{k}] must be an object, got {s!r}")
+        position, yaw = _pose(s, f"steps[{k}]")
+        steps.append((s["side"], _number(s["t_liftoff"], f"steps[{k}].t_liftoff"),
+                      _number(s["t_touchdown"], f"steps[{k}].t_touchdown"), position, yaw))
+    geometry, limits = data.get("geometry", {}), data.get("limits", {})
+    for name, value in (("geometry", geometry), ("limits", limits)):
+        if not isinstance(value, dict):
+            raise ValueError(f"malformed footstep plan: '{name}' must be an object")
+    return cls.from_poses(
+        left=_pose(init["left"], "initial.left"),
+        right=_pose(init["right"], "initial.right"),
+        steps=steps,
+        t_end=_number(data["t_end"], "t_end"),
+        t_start=_number(data.get("t_start", 0.0), "t_start"),
+        geometry=FootGeometry(**{k: _number(v, f"geometry.{k}") for k, v in geometry.items()}),
+        limits=StepLimits(**{k: _number(v, f"limits.{k}") for k, v in limits.items()}),
+    )
 
 
 def save_plan(plan: FootstepPlan, path: str | Path) -> None:
@@ -414,8 +460,24 @@ def save_plan(plan: FootstepPlan, path: str | Path) -> None:
 
 
 def load_plan(path: str | Path) -> FootstepPlan:
-    """Read and validate a plan from a JSON file."""
-    return FootstepPlan.from_dict(json.loads(Path(path).read_text()))
+    """Read and validate a plan from a JSON file; ``ValueError`` (one line naming the file)
+    for a missing, unreadable or malformed file or an invalid plan."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"plan {path}: no such file") from None
+    except IsADirectoryError:
+        raise ValueError(f"plan {path}: is a directory, not a JSON file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"plan {path}: cannot read ({err})") from None
+    try:
+        data = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as err:
+        raise ValueError(f"plan {path}: not valid JSON ({err})") from None
+    try:
+        return FootstepPlan.from_dict(data)
+    except ValueError as err:
+        raise ValueError(f"plan {path}: {err}") from None
 
 
 # --------------------------------------------------------------------------------------

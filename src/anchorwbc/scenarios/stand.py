@@ -98,8 +98,10 @@ class StandRun:
     controller: object = None
 
 
-def run_stand(config: RunConfig | None = None, media=None) -> StandRun:
-    """Run the standing scenario of a resolved tree and summarise it."""
+def run_stand(config: RunConfig | None = None, media=None, on_step=None) -> StandRun:
+    """Run the standing scenario of a resolved tree and summarise it (``on_step(t, out)``:
+    called every control step, e.g. a progress line).  After a Ctrl-C the summary covers
+    what ran and says ``interrupted``; ``KeyboardInterrupt`` if nothing ran."""
     config = config or stand_tree()
     options: StandOptions = config.scenario
     options.validate()
@@ -117,12 +119,16 @@ def run_stand(config: RunConfig | None = None, media=None) -> StandRun:
     observer = media.attach(world) if media is not None else None
     try:
         result = run_closed_loop(world, controller, reference, options.seconds, recorder,
-                                 observer=observer, estimator=make_estimator(config.estimator))
+                                 observer=observer, estimator=make_estimator(config.estimator),
+                                 on_step=on_step)
     finally:
         if media is not None:
             media.close()
+    if result.interrupted and len(recorder) == 0:
+        raise KeyboardInterrupt("interrupted before the first control step")
     recorder.meta.update(_meta(controller, config))
-    summary = summarize_stand(recorder, result, target, controller)
+    summary = {**summarize_stand(recorder, result, target, controller),
+               "interrupted": result.interrupted}
     return StandRun(config, result, summary, target, controller)
 
 
@@ -172,7 +178,7 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "qp_failures": int(result.qp_failures),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
-        "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt * recorder.stride),
     }
     if "alpha" in recorder.meta:
         summary.update({k: float(recorder.meta[k]) for k in

@@ -233,6 +233,57 @@ class WalkSetup(NamedTuple):
     reference: WalkReference
 
 
+#: The shortest swing [s] the walking pipeline accepts: a shorter one cannot be tracked by
+#: the swing-foot task at a humanoid's scale (the fast preset swings for 0.8 s).
+MIN_SWING_S = 0.2
+
+
+def _generated_plan(config: RunConfig, start: tuple[float, float, float]) -> FootstepPlan:
+    g, options = config.gait, config.scenario
+    return curved_plan(
+        options.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
+        step_width=g.step_width, single_support=g.single_support,
+        double_support=g.double_support, initial_double_support=g.initial_double_support,
+        final_double_support=g.final_double_support, start_position=start)
+
+
+def plan_duration(config: RunConfig, plan: FootstepPlan | None = None) -> float:
+    """Duration [s] of the walk's plan: ``plan``'s, or the tree's generated one."""
+    return float((plan or _generated_plan(config, (0.0, 0.0, 0.0))).t_end)
+
+
+def check_swings(plan: FootstepPlan, control_dt: float) -> None:
+    """Every swing lasts at least :data:`MIN_SWING_S` and four control periods."""
+    shortest = max(MIN_SWING_S, 4.0 * control_dt)
+    for k, step in enumerate(plan.steps):
+        if step.swing_duration < shortest:
+            raise ValueError(f"plan step {k} ({step.side}) swings for {step.swing_duration:g} s"
+                             f"; the shortest swing walked is {shortest:g} s")
+
+
+def check_walk(config: RunConfig) -> FootstepPlan:
+    """The tree's plan (file or generated at the origin), loaded and checked without
+    building anything: ``ValueError`` (one line) for a bad plan file or too short swings."""
+    options: WalkOptions = config.scenario
+    plan = (load_plan(options.plan_file) if options.plan_file is not None
+            else _generated_plan(config, (0.0, 0.0, 0.0)))
+    _, ccfg = config.only_controller()
+    check_swings(plan, 1.0 / ccfg.control_rate)
+    return plan
+
+
+def export_plan(config: RunConfig, path: str) -> FootstepPlan:
+    """Write the tree's generated plan, starting at the robot's feet, to ``path`` (JSON, the
+    schema of :mod:`anchorwbc.planning.footsteps`): a file to edit and walk with ``--plan``."""
+    from anchorwbc.planning.footsteps import save_plan  # noqa: PLC0415
+
+    world = World(robot_description(config.robot), config.world)
+    mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
+    plan = _generated_plan(config, (float(mid[0]), float(mid[1]), 0.0))
+    save_plan(plan, path)
+    return plan
+
+
 def build_walk(config: RunConfig) -> WalkSetup:
     """World, controller, plan, LIP plan, gait and reference of a walking run of a tree
     (one controller; the world section carries the disturbances)."""
@@ -247,11 +298,8 @@ def build_walk(config: RunConfig) -> WalkSetup:
         plan = load_plan(options.plan_file)
         _check_plan_start(plan, world)
     else:
-        plan = curved_plan(
-            options.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
-            step_width=g.step_width, single_support=g.single_support,
-            double_support=g.double_support, initial_double_support=g.initial_double_support,
-            final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
+        plan = _generated_plan(config, (float(mid[0]), float(mid[1]), 0.0))
+    check_swings(plan, controller.control_dt)
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
     gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
                         early_touchdown=options.early_touchdown)
@@ -271,9 +319,11 @@ def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> No
                 f"the robot's {side} sole at {actual.round(4).tolist()}; start the plan there")
 
 
-def run_walk(config: RunConfig | None = None, media=None) -> WalkRun:
+def run_walk(config: RunConfig | None = None, media=None, on_step=None) -> WalkRun:
     """Run a walk of a resolved tree; ``media`` (:class:`anchorwbc.media.RunMedia`) records
-    video/opens a viewer."""
+    video/opens a viewer; ``on_step(t, out)`` is called every control step.  After a Ctrl-C
+    the summary covers what ran and says ``interrupted``; ``KeyboardInterrupt`` if nothing
+    ran."""
     config = config or walk_tree()
     world, controller, plan, lip, gait, reference = build_walk(config)
     seconds = config.scenario.seconds
@@ -282,13 +332,17 @@ def run_walk(config: RunConfig | None = None, media=None) -> WalkRun:
     observer = media.attach(world) if media is not None else None
     try:
         result = run_closed_loop(world, controller, reference, seconds, recorder,
-                                 observer=observer, estimator=make_estimator(config.estimator))
+                                 observer=observer, estimator=make_estimator(config.estimator),
+                                 on_step=on_step)
     finally:
         if media is not None:
             media.close()
+    if result.interrupted and len(recorder) == 0:
+        raise KeyboardInterrupt("interrupted before the first control step")
     recorder.meta.update(scenario="walk", controller=controller.name,
                          config=json.dumps(config.to_dict(), allow_nan=False))
-    summary = summarize_walk(recorder, result, plan, gait, controller.control_dt)
+    summary = {**summarize_walk(recorder, result, plan, gait, controller.control_dt),
+               "interrupted": result.interrupted}
     return WalkRun(config, plan, lip, result, summary)
 
 
@@ -327,7 +381,7 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         "max_torque_jump_nm": switch_jump,
         "max_torque_jump_any_step_nm": float(np.max(jumps)),
         "qp_failures": int(result.qp_failures),
-        "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * dt * recorder.stride),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
     }
 
