@@ -161,9 +161,7 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
                 fell = True
                 break
     samples = {key: val[:k] for key, val in buf.items()}
-    solver = controller.solver
-    warm = {key: int(getattr(solver, key)) for key in ("warm_hits", "corrected", "cold_solves")
-            if hasattr(solver, key)}
+    warm = controller.counters()
     samples["glue_us"] = samples["step_us"] - samples["model_us"] - samples["solve_us"]
     if progress is not None:
         progress(f"{name}: {k} steps measured" + (f" (fell: {reason})" if fell else ""))

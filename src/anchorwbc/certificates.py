@@ -94,3 +94,41 @@ def supply_rate(v: np.ndarray, e: np.ndarray, u2: np.ndarray, J: np.ndarray,
 def precision(ot_max: float, alpha: float, kappa: float, beta_min: float) -> float:
     """ε of eq. (12) [m] from ‖OT‖∞ estimated over executed trajectories (Remark 4)."""
     return float(np.sqrt(max(ot_max, 0.0) / (2.0 * alpha * kappa * beta_min)))
+
+
+def _finite(x: float) -> float | None:
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _finite_max(x: np.ndarray) -> float | None:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(x.max()) if x.size else None
+
+
+def run_figures(log: dict[str, np.ndarray], M: np.ndarray, J: np.ndarray, mass: float,
+                kappa: float, alpha: float) -> dict[str, float | None]:
+    """The certificates' figures of a run from its log columns (``output_error``, ``V``,
+    ``p_int``, ``p_null``, ``ot``, see :mod:`anchorwbc.recorder`): final and largest
+    ‖y1 − y2‖ [m], V's peak and final value [m²], the largest internal and null-space
+    powers [W], β at the configuration of (M, J) and β_e, ‖OT‖∞ over the run and the
+    precision ε of (12) with each β [m] (Remark 4).  None where nothing finite was logged."""
+    err, v = log["output_error"], log["V"]
+    b, b_e = beta(M, J, kappa, alpha, mass), beta_schur(kappa, alpha, mass)
+    ot = _finite_max(log["ot"])
+    finite_err = err[np.isfinite(err)]
+    return {
+        "final_output_error_m": _finite(err[-1]),
+        "max_output_error_m": float(finite_err.max()) if finite_err.size else None,
+        "v_peak": _finite(np.max(v)),
+        "v_final": _finite(v[-1]),
+        "v_final_over_peak": _finite(v[-1] / max(np.max(v), 1e-300)),
+        "p_int_max_w": _finite_max(log["p_int"]),
+        "p_null_max_w": _finite_max(log["p_null"]),
+        "beta_min_eig_P": b,
+        "beta_output": b_e,
+        "ot_max": ot,
+        "epsilon_estimate_m": None if ot is None else precision(ot, alpha, kappa, b_e),
+        "epsilon_estimate_min_eig_P_m": None if ot is None else precision(ot, alpha, kappa, b),
+    }

@@ -12,21 +12,27 @@ import numpy as np  # noqa: E402
 
 
 def plot_stand(a: dict[str, np.ndarray], target: np.ndarray, path: str | Path) -> Path:
-    """Fig. 3: (a) V (9) and ‖y1 − y2‖ over time, (b) CoM components y1, y2, y3 vs target."""
+    """Fig. 3: (a) V (9) and ‖y1 − y2‖ over time, (b) CoM components y1, y2, y3 vs target
+    (V and y2 only where the controller logs them)."""
     t = a["t"]
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), constrained_layout=True)
     ax = axes[0, 0]
-    ax.plot(t, a["V"], label="V (9)")
-    ax.set_ylabel("V [m²]")
     ax.set_title("(a) storage function and output error")
-    ax2 = ax.twinx()
-    ax2.plot(t, 100 * a["output_error"], color="C1", label="‖y1 − y2‖")
-    ax2.set_ylabel("‖y1 − y2‖ [cm]", color="C1")
-    ax.legend(loc="upper right")
+    if "V" in a:
+        ax.plot(t, a["V"], label="V (9)")
+        ax.set_ylabel("V [m²]")
+        ax2 = ax.twinx()
+        ax2.plot(t, 100 * a["output_error"], color="C1", label="‖y1 − y2‖")
+        ax2.set_ylabel("‖y1 − y2‖ [cm]", color="C1")
+        ax.legend(loc="upper right")
+    else:
+        ax.text(0.5, 0.5, "no storage function logged by this controller",
+                ha="center", va="center", transform=ax.transAxes)
     for k, name in enumerate("xyz"):
         ax = axes.flat[k + 1]
         ax.plot(t, a["y1"][:, k], label="y1 (true CoM)")
-        ax.plot(t, a["y2"][:, k], "--", label="y2 (CoM model)")
+        if "y2" in a:
+            ax.plot(t, a["y2"][:, k], "--", label="y2 (CoM model)")
         ax.plot(t, a["y3"][:, k], ":", label="y3 (LIP)")
         ax.axhline(target[k], color="k", lw=0.8, alpha=0.5, label="target")
         ax.set_ylabel(f"CoM {name} [m]")
@@ -58,7 +64,7 @@ def plot_walk(a: dict[str, np.ndarray], footholds: list[tuple[str, np.ndarray, f
                          color="C3" if side == "right" else "C2", lw=1.0)
         ax.add_patch(rect)
     ax.plot(a["y1"][:, 0], a["y1"][:, 1], label="y1 (true CoM)")
-    if np.any(np.isfinite(a["y2"])):
+    if "y2" in a and np.any(np.isfinite(a["y2"])):
         ax.plot(a["y2"][:, 0], a["y2"][:, 1], "--", label="y2 (CoM model)")
     ax.plot(a["y3"][:, 0], a["y3"][:, 1], ":", label="y3 (LIP)")
     if zmp is not None:
@@ -70,7 +76,7 @@ def plot_walk(a: dict[str, np.ndarray], footholds: list[tuple[str, np.ndarray, f
     ax.set_title("ground plane: CoM, ZMP and footholds (green left, red right)")
     ax = fig.add_subplot(grid[1, 0])
     ax.plot(t, a["y1"][:, 2], label="y1")
-    if np.any(np.isfinite(a["y2"])):
+    if "y2" in a and np.any(np.isfinite(a["y2"])):
         ax.plot(t, a["y2"][:, 2], "--", label="y2")
     ax.plot(t, a["y3"][:, 2], ":", label="y3")
     ax.set_xlabel("t [s]")
@@ -78,7 +84,7 @@ def plot_walk(a: dict[str, np.ndarray], footholds: list[tuple[str, np.ndarray, f
     ax.set_title("CoM height (cf. Fig. 5)")
     ax.legend(fontsize=8)
     ax = fig.add_subplot(grid[1, 1])
-    if np.any(np.isfinite(a["V"])):
+    if "V" in a and np.any(np.isfinite(a["V"])):
         ax.plot(t, a["V"])
         ax.set_ylabel("V (9) [m²]")
         ax.set_title("storage function")

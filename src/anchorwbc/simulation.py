@@ -134,24 +134,22 @@ class _Loop:
 
 def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReference,
             out: ControlOutput) -> None:
-    log = out.log
+    """One row: the world's and the reference's columns, then every key of the controller's
+    ``out.log`` as a column of its own (a key equal to one of the world's columns is
+    overridden by the world's)."""
     y1 = world.com()
     soles = {s: world.sole_pose(s) for s in SIDES}
     contacts = state.feet
-    rec.append(
-        t=state.t, y1=y1, y1_est=log.get("y1", y1), y2=log.get("x2", np.full(3, np.nan)),
-        y3=ref.p_lip, u2=log.get("u2", np.full(3, np.nan)),
-        u2_des=log.get("u2_des", np.full(3, np.nan)), V=log.get("V", np.nan),
-        H=log.get("H", np.nan), output_error=log.get("output_error", np.nan),
-        com_error=float(np.linalg.norm(y1 - ref.p_lip)), tau=out.tau,
-        push=world.push_force(state.t),
-        tau_sq=float(out.tau @ out.tau), p_null=log.get("p_null", np.nan),
-        p_int=log.get("p_int", np.nan), supply=log.get("supply", np.nan),
-        ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),
-        pelvis=world.pelvis_position(),
+    rec.append(**{
+        **out.log,
+        "t": state.t, "y1": y1, "y3": ref.p_lip,
+        "com_error": float(np.linalg.norm(y1 - ref.p_lip)), "tau": out.tau,
+        "push": world.push_force(state.t), "tau_sq": float(out.tau @ out.tau),
+        "solve_time_us": out.solve_time_us, "qp_ok": int(not out.fallback),
+        "pelvis": world.pelvis_position(),
         **{f"{s}_sole": soles[s][0] for s in SIDES},
         **{f"{s}_stance": int(s in ref.stance) for s in SIDES},
         **{f"{s}_contacts": contacts[s].num_points for s in SIDES},
         **{f"{s}_normal": contacts[s].normal_force for s in SIDES},
         **{f"{s}_tilt": float(np.arccos(np.clip(soles[s][1][2, 2], -1.0, 1.0))) for s in SIDES},
-    )
+    })

@@ -58,7 +58,12 @@ class Controller(Protocol):
     """What a controller implements to run in ``stand``, ``walk``, campaigns and ``bench``.
 
     ``config_class`` (a dataclass, ideally a :class:`ControllerConfig` subclass) is its
-    section of the configuration tree; the factory is called as ``cls(model, config)``."""
+    section of the configuration tree; the factory is called as ``cls(model, config)``.
+    ``step`` returns a :class:`ControlOutput` whose ``log`` holds the controller's own
+    per-step quantities (the same keys every step): the recorder logs each as a column.
+    ``run_meta`` gives the scalars fixed for a run (stored with the log), ``summary`` the
+    controller's own figures of a run from those columns, ``counters`` event counts (e.g.
+    warm starts).  :class:`BaseController` gives empty defaults of the last three."""
 
     name: str
     model: NominalModel
@@ -70,6 +75,30 @@ class Controller(Protocol):
 
     def step(self, q: np.ndarray, v: np.ndarray, t: float,
              ref: ControlReference) -> ControlOutput: ...
+
+    def run_meta(self) -> dict[str, float]: ...
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict[str, Any]: ...
+
+    def counters(self) -> dict[str, int]: ...
+
+
+class BaseController:
+    """Defaults of the optional parts of the :class:`Controller` protocol."""
+
+    config_class: ClassVar[type] = ControllerConfig
+
+    def run_meta(self) -> dict[str, float]:
+        """Scalars fixed for the run (none)."""
+        return {}
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict[str, Any]:
+        """The controller's own figures of a run (none)."""
+        return {}
+
+    def counters(self) -> dict[str, int]:
+        """Event counts of the run (none)."""
+        return {}
 
 
 ControllerFactory = Callable[..., Controller]

@@ -93,6 +93,22 @@ class ProposedController(WholeBodyController):
         return tasks
 
     # -- run ----------------------------------------------------------------------------
+    def run_meta(self) -> dict[str, float]:
+        """α and its two bounds (Theorem 1), κ and K_D of the run."""
+        bounds = self.alpha_bounds
+        return {"alpha": self.alpha, "alpha_upper_schur": bounds.schur,
+                "alpha_upper_damping": bounds.damping, "kappa": self.config.kappa,
+                "kd": self.config.kd}
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict:
+        """α, its bounds and the certificates' figures of the run
+        (:func:`anchorwbc.certificates.run_figures`, β at the last configuration)."""
+        bounds, model = self.alpha_bounds, self.model
+        return {"alpha": self.alpha, "alpha_upper_schur": bounds.schur,
+                "alpha_upper_damping": bounds.damping,
+                **cert.run_figures(log, model.M, model.J, model.mass, self.config.kappa,
+                                   self.alpha)}
+
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
         """Start a run: x2 at the (estimated) CoM, α fixed at this configuration."""
         super().reset(q, v, t)
@@ -149,7 +165,7 @@ class ProposedController(WholeBodyController):
               + alpha * float(e.dot(self._jb_b.dot(u2)) - (kdv + cv).dot(self._jbar.dot(e)))
               + jkdv_u / kc - alpha * mass * jvu)
         return {
-            "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
+            "y1_est": model.com.copy(), "y2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
             "V": vmv / (2.0 * kc) + ee + alpha * mass * jve,  # (9)
             "H": 0.5 * vmv + kc * ee,  # (10)

@@ -73,4 +73,4 @@ class StandardController(WholeBodyController):
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         forces = x[ctx.layout.f].reshape(-1, 3)
         acc = forces.sum(axis=0) / self.model.mass - np.array([0.0, 0.0, GRAVITY])
-        return {"y1": self.model.com.copy(), "com_acc_des": self._acc_des, "com_acc": acc}
+        return {"y1_est": self.model.com.copy(), "com_acc_des": self._acc_des, "com_acc": acc}

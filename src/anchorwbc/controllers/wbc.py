@@ -17,7 +17,12 @@ from typing import Literal
 import numpy as np
 
 from anchorwbc.config.types import NonNegative, NonNegativeInt, Positive, UnitInterval
-from anchorwbc.controllers.base import ControllerConfig, ControlOutput, ControlReference
+from anchorwbc.controllers.base import (
+    BaseController,
+    ControllerConfig,
+    ControlOutput,
+    ControlReference,
+)
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.active_set import ActiveSetWarmStart
 from anchorwbc.qp.constraints import (
@@ -80,7 +85,7 @@ class WbcConfig(ControllerConfig):
             raise ValueError("torque_scale must be in (0, 1]")
 
 
-class WholeBodyController:
+class WholeBodyController(BaseController):
     """Base class: QP per contact structure, solve, fallback (see module docstring)."""
 
     name = "wbc"
@@ -117,6 +122,11 @@ class WholeBodyController:
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         """Post-solve bookkeeping; returns the step's log entries."""
         return {}
+
+    def counters(self) -> dict[str, int]:
+        """The warm-started solver's counts (warm hits, corrected, cold) and QP failures."""
+        return {"warm_hits": self.solver.warm_hits, "corrected": self.solver.corrected,
+                "cold_solves": self.solver.cold_solves}
 
     # -- shared ---------------------------------------------------------------------------
     def qp_for(self, stance: tuple[str, ...]) -> WholeBodyQP:

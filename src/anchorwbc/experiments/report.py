@@ -529,7 +529,7 @@ def _fig3(camp: CampaignData | None, path: Path) -> Path | None:
     from anchorwbc.scenarios.stand import PAPER_TARGET  # noqa: PLC0415
 
     target = np.asarray(_scenario_cfg(camp.info).get("target") or PAPER_TARGET, dtype=float)
-    if "output_error" not in series:
+    if "output_error" not in series and "y2" in series:
         series["output_error"] = np.linalg.norm(series["y1"] - series["y2"], axis=1)
     feet_mid = 0.5 * (series["right_sole"][0] + series["left_sole"][0])
     return plot_stand(series, feet_mid + target, path)
@@ -575,7 +575,7 @@ def _fig4_column(axes: Sequence[Any], name: str, series: Mapping[str, np.ndarray
     t = series["t"]
     title = "(a) Standard approach" if name == STANDARD else "(b) Our approach"
     axes[0].set_title(f"{title}: {outcome}")
-    if np.any(np.isfinite(series["V"])):
+    if "V" in series and np.any(np.isfinite(series["V"])):
         axes[0].plot(t, series["V"])
     else:
         axes[0].text(0.5, 0.5, "no storage function (9)\nfor this controller",
@@ -603,7 +603,8 @@ def _fig5(camp: CampaignData | None, path: Path) -> Path | None:
     fig, ax = plt.subplots(figsize=(9, 4), constrained_layout=True)
     t = series["t"]
     ax.plot(t, series["y1"][:, 2], label="y1 (true CoM)")
-    ax.plot(t, series["y2"][:, 2], "--", label="y2 (CoM model)")
+    if "y2" in series:
+        ax.plot(t, series["y2"][:, 2], "--", label="y2 (CoM model)")
     ax.plot(t, series["y3"][:, 2], ":", label="y3 (LIP)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("CoM height [m]")

@@ -276,7 +276,7 @@ def run_stand(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     run = stand(config)
     ok = not run.result.fell and run.summary["final_com_error_m"] < 0.01
-    return _finish(run.result, _StandCtl(run), t0, ok, {"series": _series(run.result)})
+    return _finish(run.result, run.controller, t0, ok, {"series": _series(run.result)})
 
 
 def run_stand_push(config: RunConfig, dist: dict) -> dict:
@@ -289,19 +289,8 @@ def run_stand_push(config: RunConfig, dist: dict) -> dict:
     tree = replace(_with_world(config, pushes=(*config.world.pushes, push)),
                    scenario=StandOptions(seconds=opts.seconds, target=None))
     run = stand(tree)
-    return _finish(run.result, _StandCtl(run), t0, not run.result.fell,
+    return _finish(run.result, run.controller, t0, not run.result.fell,
                    {"series": _series(run.result)})
-
-
-class _StandCtl:
-    """Adapter giving :func:`run_metrics` the controller of a stand run."""
-
-    def __init__(self, run) -> None:
-        self.controller = run.controller
-        self.control_dt = run.controller.control_dt
-
-    def __getattr__(self, name: str):
-        return getattr(self.controller, name)
 
 
 SERIES_COLUMNS = ("t", "y1", "y2", "y3", "V", "tau_sq", "right_sole", "left_sole",

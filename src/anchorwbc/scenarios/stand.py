@@ -133,15 +133,10 @@ def run_stand(config: RunConfig | None = None, media=None, on_step=None) -> Stan
 
 
 def _meta(controller, config: RunConfig) -> dict:
-    meta = {"scenario": "stand", "controller": controller.name,
+    return {"scenario": "stand", "controller": controller.name,
             "reference": config.scenario.reference,
             "control_rate": controller.config.control_rate, "world_rate": config.world.rate,
-            "config": json.dumps(config.to_dict(), allow_nan=False)}
-    if hasattr(controller, "alpha"):
-        meta.update(alpha=controller.alpha, alpha_upper_schur=controller.alpha_bounds.schur,
-                    alpha_upper_damping=controller.alpha_bounds.damping,
-                    kappa=controller.config.kappa, kd=controller.config.kd)
-    return meta
+            "config": json.dumps(config.to_dict(), allow_nan=False), **controller.run_meta()}
 
 
 def feet_flat(recorder: Recorder, max_tilt: float = 0.02, min_points: int = 4) -> bool:
@@ -163,56 +158,19 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "fall_reason": result.fall_reason,
         "duration_s": float(a["t"][-1] + controller.control_dt),
         "final_com_error_m": float(np.linalg.norm(a["y1"][-1] - target)),
-        "final_output_error_m": float(a["output_error"][-1]),
-        "v_peak": _finite(np.max(a["V"])),
-        "v_final": _finite(a["V"][-1]),
-        "v_final_over_peak": _finite(a["V"][-1] / max(np.max(a["V"]), 1e-300)),
         "pelvis_height_change_m": float(a["pelvis"][-1, 2] - a["pelvis"][0, 2]),
         "com_height_change_m": float(a["y1"][-1, 2] - a["y1"][0, 2]),
         "feet_flat": feet_flat(recorder),
         "max_foot_slip_m": slip,
         "foot_lost_contact": bool(lost),
         "min_foot_contact_points": int(min(np.min(a[f"{s}_contacts"]) for s in SIDES)),
-        "p_int_max_w": _finite_max(a["p_int"]),
-        "p_null_max_w": _finite_max(a["p_null"]),
         "qp_failures": int(result.qp_failures),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
         "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt * recorder.stride),
     }
-    if "alpha" in recorder.meta:
-        summary.update({k: float(recorder.meta[k]) for k in
-                        ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
-        summary.update(certificate_summary(controller, a))
+    summary.update(controller.summary(a))  # the controller's own figures (certificates, ...)
     return summary
-
-
-def _finite_max(x: np.ndarray) -> float | None:
-    """Largest finite entry, or None (JSON null) if there is none."""
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    return float(x.max()) if x.size else None
-
-
-def _finite(x) -> float | None:
-    """A float, or None (JSON null) where the controller logs no such quantity."""
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def certificate_summary(controller, a: dict[str, np.ndarray]) -> dict:
-    """β (λ_min P at the final configuration, and the tight β_e) and the precision ε of
-    eq. (12) estimated with ‖OT‖∞ over the executed trajectory (Remark 4)."""
-    from anchorwbc import certificates as cert  # noqa: PLC0415 - small, local use
-
-    model = controller.model
-    kappa, alpha = controller.config.kappa, controller.alpha
-    b = cert.beta(model.M, model.J, kappa, alpha, model.mass)
-    b_e = cert.beta_schur(kappa, alpha, model.mass)
-    ot_max = float(np.nanmax(a["ot"]))
-    return {"beta_min_eig_P": b, "beta_output": b_e, "ot_max": ot_max,
-            "epsilon_estimate_m": cert.precision(ot_max, alpha, kappa, b_e),
-            "epsilon_estimate_min_eig_P_m": cert.precision(ot_max, alpha, kappa, b)}
 
 
 def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:

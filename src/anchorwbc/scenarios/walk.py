@@ -36,7 +36,7 @@ from anchorwbc.planning.gait import GaitSchedule, GaitSegment
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.planning.swing import SwingTrajectory
 from anchorwbc.qp.context import SwingTarget
-from anchorwbc.recorder import Recorder, max_ignoring_nan
+from anchorwbc.recorder import Recorder
 from anchorwbc.robots import robot_description
 from anchorwbc.robots.description import SIDES
 from anchorwbc.scenarios.stand import min_jerk
@@ -342,7 +342,7 @@ def run_walk(config: RunConfig | None = None, media=None, on_step=None) -> WalkR
     recorder.meta.update(scenario="walk", controller=controller.name,
                          config=json.dumps(config.to_dict(), allow_nan=False))
     summary = {**summarize_walk(recorder, result, plan, gait, controller.control_dt),
-               "interrupted": result.interrupted}
+               **controller.summary(recorder.arrays()), "interrupted": result.interrupted}
     return WalkRun(config, plan, lip, result, summary)
 
 
@@ -376,7 +376,6 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
             1 for k in done if plan.steps[k].t_touchdown + 0.3 <= (result.fall_time or 0)),
         "steps_planned": len(plan.steps),
         "max_com_error_m": float(np.max(a["com_error"])),
-        "max_output_error_m": max_ignoring_nan(a["output_error"]),
         "max_foothold_error_m": float(max(errors)) if errors else None,
         "max_torque_jump_nm": switch_jump,
         "max_torque_jump_any_step_nm": float(np.max(jumps)),
