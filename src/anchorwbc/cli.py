@@ -255,12 +255,12 @@ def _cmd_config_show(args: argparse.Namespace) -> int:
 
     command, scenario = args.target_command, args.scenario
     if command not in COMMANDS:
-        from anchorwbc.experiments.scenarios import SCENARIOS  # noqa: PLC0415
+        from anchorwbc.experiments.scenarios import scenario_names  # noqa: PLC0415
 
-        if command not in SCENARIOS:
+        if command not in scenario_names():
             raise ConfigError(f"config show {command}: unknown command; choose one of "
                               f"{', '.join(COMMANDS)} or a campaign scenario "
-                              f"({', '.join(SCENARIOS)})")
+                              f"({', '.join(scenario_names())})")
         command, scenario = "campaign", command
     aliases = {"stand": STAND_ALIASES, "walk": WALK_ALIASES, "bench": BENCH_ALIASES}
     args.aliases = aliases.get(command, [])
@@ -299,8 +299,9 @@ def _add_backend_options(p: argparse.ArgumentParser, workers: int) -> None:
 def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     camp = sub.add_parser("campaign", help="run/resume a paired Monte-Carlo campaign of a "
                                            "Sec. IV scenario into a SQLite result file")
-    camp.add_argument("scenario", help="stand, stand_push, noise, push, terrain, model_error "
-                                       "or high_com")
+    camp.add_argument("scenario", help="a registered scenario: stand, stand_push, noise, push, "
+                                       "terrain, model_error, high_com, or one of an installed "
+                                       "package (entry points anchorwbc.scenarios)")
     camp.add_argument("--trials", type=int, required=True, help="number of trials")
     camp.add_argument("--controllers", default="proposed,standard",
                       help="comma-separated controllers (proposed,standard)")

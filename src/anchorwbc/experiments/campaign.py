@@ -31,7 +31,7 @@ from anchorwbc.experiments.runner import (
     build_specs,
     run_campaign,
 )
-from anchorwbc.experiments.scenarios import SCENARIOS, draw
+from anchorwbc.experiments.scenarios import draw, get_scenario
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.experiments.trials import run_trial
 
@@ -77,8 +77,7 @@ def validate_request(
     """Check a campaign request, raising :class:`ValueError` with a clear message."""
     from anchorwbc.controllers import controller_names  # noqa: PLC0415
 
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; choose one of {sorted(SCENARIOS)}")
+    get_scenario(scenario)  # ConfigError (a ValueError) for an unknown one
     if trials < 1:
         raise ValueError(f"--trials must be >= 1, got {trials}")
     if workers < 1:
@@ -142,7 +141,7 @@ def run_scenario_campaign(
     """Run (or resume) ``trials`` paired trials of ``scenario`` for ``controllers``.
 
     Args:
-        scenario: A name of :data:`~anchorwbc.experiments.scenarios.SCENARIOS`.
+        scenario: A registered scenario (:func:`~anchorwbc.experiments.scenarios.scenario_names`).
         trials: Number of trials (trial indices ``0 .. trials-1``).
         controllers: Registered controller names.
         seed: Campaign seed (trial ``i`` uses ``trial_seed(seed, i)``).

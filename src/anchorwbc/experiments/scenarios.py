@@ -318,19 +318,63 @@ SCENARIOS: dict[str, Scenario] = {
                             run_model_error),
     "high_com": Scenario("high_com", HighComOptions, draw_high_com, run_high_com),
     "stand_push": Scenario("stand_push", StandPushOptions, draw_none, run_stand_push),
-}
+}  # the built-in scenarios; register_scenario and entry points add others
+
+ENTRY_POINT_GROUP = "anchorwbc.scenarios"
+_ENTRY_POINTS_LOADED: list[bool] = []
+
+
+def register_scenario(scenario: Scenario) -> Scenario:
+    """Add a campaign scenario (its name must be new); returns it.  Installed packages can
+    instead declare an entry point in group ``anchorwbc.scenarios`` naming a
+    :class:`Scenario`.  A script that registers one at import time also works with the
+    process pool (workers are spawned and import the script's module again)."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"register_scenario takes a Scenario, got {type(scenario).__name__}")
+    known = SCENARIOS.get(scenario.name)
+    if known is not None and known != scenario:
+        raise ValueError(f"a different scenario {scenario.name!r} is already registered")
+    SCENARIOS[scenario.name] = scenario
+    return scenario
+
+
+def _load_entry_points() -> None:
+    if _ENTRY_POINTS_LOADED:
+        return
+    _ENTRY_POINTS_LOADED.append(True)
+    from importlib.metadata import entry_points  # noqa: PLC0415
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in SCENARIOS:
+            register_scenario(ep.load())
+
+
+def scenario_names() -> list[str]:
+    """Registered campaign scenarios (built-in, registered, and from entry points)."""
+    _load_entry_points()
+    return list(SCENARIOS)
+
+
+def get_scenario(name: str) -> Scenario:
+    """The registered scenario ``name`` (:class:`ConfigError` with a suggestion if none)."""
+    names = scenario_names()
+    if name not in SCENARIOS:
+        import difflib  # noqa: PLC0415
+
+        close = difflib.get_close_matches(name, names, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ConfigError(f"unknown scenario {name!r}{hint}; choose one of {', '.join(names)}")
+    return SCENARIOS[name]
 
 
 def options_class(name: str) -> type:
     """The options dataclass (tree section ``scenario``) of campaign scenario ``name``."""
-    if name not in SCENARIOS:
-        raise ConfigError(f"unknown scenario {name!r}; choose one of {sorted(SCENARIOS)}")
-    return SCENARIOS[name].options
+    return get_scenario(name).options
 
 
 def draw(name: str, trial: int, seed: int, config: RunConfig) -> dict:
     """Trial ``trial``'s disturbance of scenario ``name`` (the same for every controller)."""
-    scenario = SCENARIOS[name]
+    scenario = get_scenario(name)
     if scenario.draw is draw_model_error:
         return draw_model_error(trial, seed, config.scenario, config.robot)
     return scenario.draw(trial, seed, config.scenario)

@@ -6,14 +6,14 @@ from typing import Any
 
 from anchorwbc.config import tree_from_dict
 from anchorwbc.experiments.runner import TrialSpec
-from anchorwbc.experiments.scenarios import SCENARIOS
+from anchorwbc.experiments.scenarios import get_scenario
 
 
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Run ``spec.controller`` on ``spec.scenario`` with the drawn disturbance in
     ``spec.params["disturbance"]`` and the campaign's tree ``spec.params["config"]`` (only
     the trial's controller's section is used)."""
-    scenario = SCENARIOS[spec.scenario]
+    scenario = get_scenario(spec.scenario)
     dist = spec.params["disturbance"]
     tree = tree_from_dict("campaign", spec.params["config"], scenario=spec.scenario)
     metrics = scenario.run(tree.for_controller(spec.controller), dist)
