@@ -42,6 +42,7 @@ from anchorwbc.controllers.base import ControlReference
 from anchorwbc.experiments.store import collect_versions
 from anchorwbc.scenarios.walk import WalkOptions, build_walk
 from anchorwbc.simulation import FallCriteria, fall_reason
+from anchorwbc.timing import percentile_header, percentile_row, percentiles
 
 PHASES = ("model_us", "assembly_us", "solve_us", "step_us")
 VERSION_PACKAGES = ("numpy", "scipy", "mujoco", "daqp", "proxsuite", "anchorwbc", "tsid",
@@ -100,15 +101,6 @@ class ControllerRun:
     @property
     def realtime_factor(self) -> float:
         return self.simulated_s / self.loop_wall_s if self.loop_wall_s > 0 else float("nan")
-
-
-def percentiles(x: np.ndarray) -> dict[str, float]:
-    """Median, p90 and p99 of a sample [same unit]."""
-    x = np.asarray(x, dtype=float)
-    if x.size == 0:
-        return {"median": float("nan"), "p90": float("nan"), "p99": float("nan")}
-    med, p90, p99 = np.percentile(x, [50.0, 90.0, 99.0])
-    return {"median": float(med), "p90": float(p90), "p99": float(p99)}
 
 
 def run_controller(name: str, config: RunConfig, record: bool = False,
@@ -269,17 +261,6 @@ def run_bench(config: RunConfig, peer: str | None = None,
         result["peer"] = {"tsid": peer_mod.compare(states, standard.controllers["standard"],
                                                    progress=progress)}
     return result
-
-
-def percentile_header(width: int = 24) -> str:
-    """The header of :func:`percentile_row` tables."""
-    return f"  {'[µs]':<{width}}{'median':>10}{'p90':>10}{'p99':>10}"
-
-
-def percentile_row(label: str, p: dict[str, float], width: int = 24) -> str:
-    """One printed table row: label, then median, p90 and p99 [µs]."""
-    return f"  {label:<{width}}{p['median']:>10.1f}{p['p90']:>10.1f}{p['p99']:>10.1f}"
-
 
 
 def _warm_start_line(counts: dict[str, int]) -> list[str]:

@@ -91,6 +91,7 @@ from anchorwbc.peers import PeerUnavailable
 from anchorwbc.qp.constraints import FrictionConstraint
 from anchorwbc.robots.description import SIDES, RobotDescription
 from anchorwbc.robots.mjcf import build_mjcf
+from anchorwbc.timing import percentile_header, percentile_row, percentiles
 
 INSTALL_HINT = (
     "the TSID peer needs the optional packages tsid and pin (pinocchio): "
@@ -515,7 +516,6 @@ def compare(states: Sequence, config: StandardConfig,
     ``config``: the standard controller's section of the tree (its rate, gains, weights)."""
     from dataclasses import replace  # noqa: PLC0415
 
-    from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
     from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
 
@@ -598,7 +598,6 @@ def compare(states: Sequence, config: StandardConfig,
 
 def _blocked_replay(states: Sequence, config, block: int) -> dict:
     """Step timings [µs] of the blocked pass of :func:`compare` (fresh instances)."""
-    from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
     from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
 
@@ -638,7 +637,6 @@ def format_comparison(peer: dict) -> list[str]:
     """Printable lines of :func:`compare`'s result."""
     eq, ag, st = peer["equivalence"], peer["agreement"], peer["standard_replay"]
 
-    from anchorwbc.bench import percentile_header, percentile_row  # noqa: PLC0415
 
     def row(label: str, p: dict) -> str:
         return percentile_row(label, p, width=28)
