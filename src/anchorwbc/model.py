@@ -36,10 +36,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from anchorwbc.robots.description import SIDES, RobotDescription
+from anchorwbc.constants import GRAVITY, SIDES
+from anchorwbc.robots.description import RobotDescription
 from anchorwbc.robots.mjcf import build_model, joint_dof_indices, nominal_qpos
-
-GRAVITY = 9.81
 
 
 def skew(p: np.ndarray) -> np.ndarray:

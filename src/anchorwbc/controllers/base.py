@@ -10,6 +10,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from anchorwbc.config.types import Positive
+from anchorwbc.constants import SIDES
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.context import SwingTarget
 
@@ -26,7 +27,7 @@ class ControlReference:
     p_lip: np.ndarray
     v_lip: np.ndarray
     a_lip: np.ndarray
-    stance: tuple[str, ...] = ("left", "right")
+    stance: tuple[str, ...] = SIDES
     swing: dict[str, SwingTarget] = field(default_factory=dict)
     load: dict[str, float] = field(default_factory=dict)
     torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))

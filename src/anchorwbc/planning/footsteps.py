@@ -54,14 +54,14 @@ from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull
 
-Side = Literal["left", "right"]
-SIDES: tuple[Side, Side] = ("left", "right")
+from anchorwbc.constants import SIDES, Side
+
 FORMAT_NAME = "anchorwbc.footstep_plan"
 FORMAT_VERSION = 1
 

@@ -54,10 +54,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solve_discrete_are
 
+from anchorwbc.constants import GRAVITY
 from anchorwbc.planning.footsteps import FootstepPlan, other_side, polygon_margin
 
 FloatArray = NDArray[np.float64]
-GRAVITY = 9.81  # m/s^2
 
 
 # --------------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-SIDES: tuple[str, str] = ("left", "right")
+from anchorwbc.constants import SIDES
 
 
 @dataclass(frozen=True)
