@@ -84,6 +84,8 @@ class Recorder:
             return
         if self._n == self.max_rows:
             self._thin()
+            if seen % self.stride:  # this row falls between the thinned log's rows
+                return
         if not self._cols:
             self._allocate(values)
         elif self._n == len(next(iter(self._cols.values()))):
