@@ -29,3 +29,27 @@ def random_state(model: NominalModel, rng: np.random.Generator, scale: float = 0
     q[7:] += rng.normal(0.0, scale, model.nu)
     v = rng.normal(0.0, 1.0, model.nv)
     return q, v
+
+
+# -- QP task and constraint tests (tests/qp/): an independent MuJoCo reference ---------------
+@pytest.fixture(scope="session")
+def truth(desc):
+    """MuJoCo's own frame data and dynamics of the robot (:mod:`mujoco_truth`)."""
+    from mujoco_truth import Truth
+
+    return Truth(desc)
+
+
+@pytest.fixture(scope="session")
+def nominal(desc):
+    """One nominal model for the QP tests (each test updates it at its own state)."""
+    return NominalModel(desc)
+
+
+@pytest.fixture()
+def make_ctx(nominal):
+    """``make_ctx(q, v, refs, extras=None, **layout_options)``: a real QPContext at (q, v)."""
+    from mujoco_truth import make_context
+
+    return lambda q, v, refs, extras=None, **options: make_context(nominal, q, v, refs, extras,
+                                                                   **options)

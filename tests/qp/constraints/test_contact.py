@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.constraints import ContactConstraint
 from anchorwbc.qp.context import StepReferences
@@ -19,9 +20,9 @@ def _block(ctx):
 
 
 @pytest.mark.parametrize("stance", [("left", "right"), ("left",), ("right",)])
-def test_row_residual_is_the_sole_acceleration(truth, helpers, make_ctx, stance):
+def test_row_residual_is_the_sole_acceleration(truth, make_ctx, stance):
     """rows v̇ − lo = the sole's (linear, angular) acceleration along q̇ = v, v̇."""
-    q, v = helpers.perturbed_state(truth, seed=35)
+    q, v = perturbed_state(truth, seed=35)
     qacc = np.random.default_rng(36).normal(0.0, 2.0, truth.nv)
     ctx = make_ctx(q, v, StepReferences(stance=stance))
     rows, lo, hi = _block(ctx)
@@ -37,11 +38,11 @@ def test_row_residual_is_the_sole_acceleration(truth, helpers, make_ctx, stance)
     np.testing.assert_allclose(rows @ x - lo, acc, rtol=0, atol=1e-6 * np.abs(acc).max())
 
 
-def test_accelerations_meeting_the_rows_keep_the_corners_still(truth, helpers, make_ctx):
+def test_accelerations_meeting_the_rows_keep_the_corners_still(truth, make_ctx):
     """At a stance state (soles at rest), any v̇ satisfying the rows gives zero acceleration
     at all four corners of both soles: J_c v̇ + J̇_c v = 0."""
     stance = ("left", "right")
-    q, v = helpers.perturbed_state(truth, seed=37)
+    q, v = perturbed_state(truth, seed=37)
     truth.set(q, v)
     jac = np.vstack([truth.site_jac(s) for s in stance])
     v = v - np.linalg.pinv(jac) @ (jac @ v)  # soles at rest, the rest of the body moving

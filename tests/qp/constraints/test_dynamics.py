@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.constraints import DynamicsConstraint
 from anchorwbc.qp.context import StepReferences
@@ -30,9 +31,9 @@ def _x(lay, qacc, tau, f):
 
 @pytest.mark.parametrize("with_tau", [True, False])
 @pytest.mark.parametrize("stance", STANCES)
-def test_mujoco_forward_dynamics_satisfies_the_rows(truth, helpers, make_ctx, stance,
+def test_mujoco_forward_dynamics_satisfies_the_rows(truth, make_ctx, stance,
                                                     with_tau):
-    q, v = helpers.perturbed_state(truth, seed=31)
+    q, v = perturbed_state(truth, seed=31)
     rng = np.random.default_rng(32)
     tau = rng.normal(0.0, 40.0, truth.nu)
     f = rng.normal(0.0, 60.0, (len(stance), 4, 3))
@@ -47,9 +48,9 @@ def test_mujoco_forward_dynamics_satisfies_the_rows(truth, helpers, make_ctx, st
 
 
 @pytest.mark.parametrize("with_tau", [True, False])
-def test_row_residual_is_the_dynamics_residual(truth, helpers, make_ctx, with_tau):
+def test_row_residual_is_the_dynamics_residual(truth, make_ctx, with_tau):
     """For any x the rows' residual is M v̇ + h + D v − Sᵀτ − Σ J_cᵀ f (MuJoCo's terms)."""
-    q, v = helpers.perturbed_state(truth, seed=33)
+    q, v = perturbed_state(truth, seed=33)
     stance = ("left", "right")
     rng = np.random.default_rng(34)
     qacc, tau = rng.normal(0.0, 2.0, truth.nv), rng.normal(0.0, 40.0, truth.nu)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.constraints import FrictionConstraint
 from anchorwbc.qp.context import StepReferences
@@ -16,8 +17,8 @@ STANCE = ("left", "right")
 TOL = 1e-9
 
 
-def _ctx(truth, helpers, make_ctx, load=None, stance=STANCE):
-    q, v = helpers.perturbed_state(truth, seed=39)
+def _ctx(truth, make_ctx, load=None, stance=STANCE):
+    q, v = perturbed_state(truth, seed=39)
     return make_ctx(q, v, StepReferences(stance=stance, load=load or {}))
 
 
@@ -44,9 +45,9 @@ def _forces(n_corners: int, fz: float = 100.0) -> np.ndarray:
 
 @pytest.mark.parametrize("inscribed", [True, False])
 @pytest.mark.parametrize(("axis", "sign"), [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)])
-def test_tangential_force_limited_by_the_pyramid(truth, helpers, make_ctx, inscribed, axis,
+def test_tangential_force_limited_by_the_pyramid(truth, make_ctx, inscribed, axis,
                                                  sign):
-    ctx = _ctx(truth, helpers, make_ctx)
+    ctx = _ctx(truth, make_ctx)
     con = FrictionConstraint(mu=MU, fz_min=FZ_MIN, fz_max=FZ_MAX, inscribed=inscribed)
     mu_edge = MU / np.sqrt(2.0) if inscribed else MU
     for corner in (0, 5):
@@ -58,9 +59,9 @@ def test_tangential_force_limited_by_the_pyramid(truth, helpers, make_ctx, inscr
         assert not _accepts(ctx, con, f)
 
 
-def test_inscribed_pyramid_rejects_the_cone_boundary_diagonal(truth, helpers, make_ctx):
+def test_inscribed_pyramid_rejects_the_cone_boundary_diagonal(truth, make_ctx):
     """A force inside the Coulomb cone but outside the inscribed pyramid is rejected."""
-    ctx = _ctx(truth, helpers, make_ctx)
+    ctx = _ctx(truth, make_ctx)
     f = _forces(8)
     f[3, 0:2] = 0.9 * MU * f[3, 2] * np.array([1.0, 0.0])  # ‖f_t‖ = 0.9 μ f_z
     assert not _accepts(ctx, FrictionConstraint(mu=MU), f)
@@ -70,8 +71,8 @@ def test_inscribed_pyramid_rejects_the_cone_boundary_diagonal(truth, helpers, ma
 
 
 @pytest.mark.parametrize("load", [1.0, 0.5, 0.2])
-def test_normal_force_bounds_per_corner(truth, helpers, make_ctx, load):
-    ctx = _ctx(truth, helpers, make_ctx, load={"left": load})
+def test_normal_force_bounds_per_corner(truth, make_ctx, load):
+    ctx = _ctx(truth, make_ctx, load={"left": load})
     con = FrictionConstraint(mu=MU, fz_min=FZ_MIN, fz_max=FZ_MAX)
     low = FZ_MIN * load  # the lower bound is scaled by the foot's load
     for corner, fz, ok in [(0, low + 1e-3, True), (0, low - 1e-3, False),
@@ -85,9 +86,9 @@ def test_normal_force_bounds_per_corner(truth, helpers, make_ctx, load):
 
 
 @pytest.mark.parametrize("load", [0.1, 0.25, 0.5, 0.8])
-def test_blended_foot_total_normal_force(truth, helpers, make_ctx, load):
+def test_blended_foot_total_normal_force(truth, make_ctx, load):
     """Σ f_z of the blended foot ≤ ½ m g load/(1 − load); the other foot is unbounded."""
-    ctx = _ctx(truth, helpers, make_ctx, load={"right": load})
+    ctx = _ctx(truth, make_ctx, load={"right": load})
     con = FrictionConstraint(mu=MU, fz_min=0.0, fz_max=1e5)
     weight = truth.mass * -truth.gravity[2]
     bound = 0.5 * weight * load / (1.0 - load)
@@ -98,16 +99,16 @@ def test_blended_foot_total_normal_force(truth, helpers, make_ctx, load):
         assert _accepts(ctx, con, f) == ok, total
 
 
-def test_load_limits(truth, helpers, make_ctx):
+def test_load_limits(truth, make_ctx):
     con = FrictionConstraint(mu=MU, fz_min=0.0, fz_max=1e5)
     # load 0 (or below): the foot carries nothing
     for load in (0.0, -0.3):
-        ctx = _ctx(truth, helpers, make_ctx, load={"left": load})
+        ctx = _ctx(truth, make_ctx, load={"left": load})
         f = _forces(8, fz=0.0)
         assert _accepts(ctx, con, f)
         f[0, 2] = 1e-3
         assert not _accepts(ctx, con, f)
     # load 1 (or above, or not given): no total bound
     for load in ({"left": 1.0}, {"left": 1.7}, {}):
-        ctx = _ctx(truth, helpers, make_ctx, load=load)
+        ctx = _ctx(truth, make_ctx, load=load)
         assert _accepts(ctx, con, _forces(8, fz=0.9e5))

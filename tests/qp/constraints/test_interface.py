@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.controllers import ControlReference, ProposedConfig, ProposedController
 from anchorwbc.qp.constraints import InterfaceConstraint
@@ -21,9 +22,9 @@ X2_OFFSET = np.array([0.02, -0.015, 0.01])  # x2 = y1 − e
 
 
 @pytest.fixture()
-def setup(truth, helpers, nominal):
+def setup(truth, nominal):
     """(q, v, x2, controller) at a moving state with a CoM-model error."""
-    q, v = helpers.perturbed_state(truth, seed=45)
+    q, v = perturbed_state(truth, seed=45)
     ctrl = ProposedController(nominal, ProposedConfig(kappa=KAPPA, kd=KD))
     ctrl.reset(q, v)
     ctrl.com_model.x2 = nominal.com - X2_OFFSET

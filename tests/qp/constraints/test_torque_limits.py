@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.constraints import TorqueLimits
 from anchorwbc.qp.context import StepReferences
@@ -21,9 +22,9 @@ def _rows(ctx, con):
     return rows, lo, hi
 
 
-def _consistent_x(truth, helpers, make_ctx, tau, seed=40):
+def _consistent_x(truth, make_ctx, tau, seed=40):
     """Context with τ eliminated and x = (v̇, f) produced by τ and random corner forces."""
-    q, v = helpers.perturbed_state(truth, seed=seed)
+    q, v = perturbed_state(truth, seed=seed)
     f = np.random.default_rng(seed + 1).normal(0.0, 60.0, (2, 4, 3))
     qacc = truth.forward(q, v, tau, STANCE, f)
     ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=False)
@@ -32,9 +33,9 @@ def _consistent_x(truth, helpers, make_ctx, tau, seed=40):
     return ctx, x
 
 
-def test_eliminated_rows_reproduce_the_torques_and_limits(truth, helpers, make_ctx):
+def test_eliminated_rows_reproduce_the_torques_and_limits(truth, make_ctx):
     tau = np.random.default_rng(42).uniform(-0.5, 0.5, truth.nu) * truth.effort
-    ctx, x = _consistent_x(truth, helpers, make_ctx, tau)
+    ctx, x = _consistent_x(truth, make_ctx, tau)
     rows, lo, hi = _rows(ctx, TorqueLimits(SCALE))
     assert rows.shape == (truth.nu, ctx.layout.n)
     y = rows @ x
@@ -46,13 +47,13 @@ def test_eliminated_rows_reproduce_the_torques_and_limits(truth, helpers, make_c
 
 @pytest.mark.parametrize("joint", [0, 7, 29])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
-def test_eliminated_rows_accept_inside_and_reject_outside(truth, helpers, make_ctx, joint,
+def test_eliminated_rows_accept_inside_and_reject_outside(truth, make_ctx, joint,
                                                           sign):
     limit = SCALE * truth.effort
     for factor, ok in [(0.99, True), (1.01, False)]:
         tau = 0.3 * limit * np.random.default_rng(43).uniform(-1.0, 1.0, truth.nu)
         tau[joint] = sign * factor * limit[joint]
-        ctx, x = _consistent_x(truth, helpers, make_ctx, tau)
+        ctx, x = _consistent_x(truth, make_ctx, tau)
         rows, lo, hi = _rows(ctx, TorqueLimits(SCALE))
         y = rows @ x
         inside = (y >= lo - 1e-6) & (y <= hi + 1e-6)
@@ -60,8 +61,8 @@ def test_eliminated_rows_accept_inside_and_reject_outside(truth, helpers, make_c
         assert np.delete(inside, joint).all()
 
 
-def test_tau_variable_gets_simple_bounds(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=44)
+def test_tau_variable_gets_simple_bounds(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=44)
     ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=True)
     con = TorqueLimits(SCALE)
     assert con.num_rows(ctx.layout) == 0

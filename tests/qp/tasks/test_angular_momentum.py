@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import AngularMomentumTask
@@ -24,8 +25,8 @@ def _forces(rng, stance) -> np.ndarray:
 
 
 @pytest.mark.parametrize("stance", STANCES)
-def test_force_map_is_the_moment_about_the_com(truth, helpers, make_ctx, stance):
-    q, v = helpers.perturbed_state(truth, seed=11)
+def test_force_map_is_the_moment_about_the_com(truth, make_ctx, stance):
+    q, v = perturbed_state(truth, seed=11)
     rng = np.random.default_rng(12)
     f = _forces(rng, stance)
     ctx = make_ctx(q, v, StepReferences(stance=stance))
@@ -39,10 +40,10 @@ def test_force_map_is_the_moment_about_the_com(truth, helpers, make_ctx, stance)
 
 
 @pytest.mark.parametrize("stance", STANCES[:2])
-def test_force_map_is_the_rate_of_the_centroidal_momentum(truth, helpers, make_ctx, stance):
+def test_force_map_is_the_rate_of_the_centroidal_momentum(truth, make_ctx, stance):
     """k̇_G of MuJoCo's forward dynamics with the corner forces and any joint torques
     equals the task's A f (joint torques and gravity exert no moment about the CoM)."""
-    q, v = helpers.perturbed_state(truth, seed=13)
+    q, v = perturbed_state(truth, seed=13)
     rng = np.random.default_rng(14)
     f = _forces(rng, stance)
     tau = rng.normal(0.0, 30.0, truth.nu)
@@ -53,8 +54,8 @@ def test_force_map_is_the_rate_of_the_centroidal_momentum(truth, helpers, make_c
                                atol=1e-5 * np.abs(k_dot).max())
 
 
-def test_target_damps_the_angular_momentum(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=15, v_scale=0.5)
+def test_target_damps_the_angular_momentum(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=15, v_scale=0.5)
     truth.set(q, v)
     k = truth.angular_momentum()
     assert np.linalg.norm(k) > 1.0  # a state with real angular momentum
@@ -66,6 +67,6 @@ def test_target_damps_the_angular_momentum(truth, helpers, make_ctx):
     np.testing.assert_allclose(b2, 2 * b, rtol=1e-12)
 
 
-def test_inactive_without_contacts(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=16)
+def test_inactive_without_contacts(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=16)
     assert AngularMomentumTask().residual(make_ctx(q, v, StepReferences(stance=()))) is None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state, term_value
 
 from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import ComInputTask
@@ -11,8 +12,8 @@ from anchorwbc.qp.tasks import ComInputTask
 U2_DES = np.array([0.12, -0.05, 0.03])  # m/s
 
 
-def test_identity_on_u2_with_target_u2_des(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=23)
+def test_identity_on_u2_with_target_u2_des(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=23)
     ctx = make_ctx(q, v, StepReferences(stance=("left", "right"), u2_des=U2_DES),
                    with_tau=False)
     cols, a, b = ComInputTask(weight=3.0).residual(ctx)
@@ -23,15 +24,15 @@ def test_identity_on_u2_with_target_u2_des(truth, helpers, make_ctx):
     # whatever the other variables are
     x = np.random.default_rng(24).normal(size=ctx.layout.n)
     x[ctx.layout.u2] = U2_DES
-    assert helpers.term_value((cols, a, b), x) == 0.0
+    assert term_value((cols, a, b), x) == 0.0
     dx = np.array([0.01, 0.02, -0.03])
     x[ctx.layout.u2] += dx
-    assert helpers.term_value((cols, a, b), x, weight=3.0) == pytest.approx(3.0 * dx @ dx,
+    assert term_value((cols, a, b), x, weight=3.0) == pytest.approx(3.0 * dx @ dx,
                                                                          rel=1e-9)
 
 
-def test_inactive_without_u2_or_target(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=25)
+def test_inactive_without_u2_or_target(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=25)
     task = ComInputTask()
     assert task.residual(make_ctx(q, v, StepReferences(stance=("left",)))) is None
     refs = StepReferences(stance=("left",), u2_des=U2_DES)

@@ -4,6 +4,7 @@ description's nominal joint positions (looked up by joint name in MuJoCo's model
 from __future__ import annotations
 
 import numpy as np
+from mujoco_truth import perturbed_state
 
 from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import PostureTask
@@ -11,8 +12,8 @@ from anchorwbc.qp.tasks import PostureTask
 GAINS = {"kp": 43.0, "kd": 11.0}  # not the defaults
 
 
-def test_target_is_pd_toward_the_nominal_posture(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=8, q_scale=0.1)
+def test_target_is_pd_toward_the_nominal_posture(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=8, q_scale=0.1)
     ctx = make_ctx(q, v, StepReferences(stance=("left", "right")))
     cols, a, b = PostureTask(**GAINS).residual(ctx)
     assert a is None  # identity on the joint accelerations
@@ -21,8 +22,8 @@ def test_target_is_pd_toward_the_nominal_posture(truth, helpers, make_ctx):
     np.testing.assert_allclose(b, GAINS["kp"] * q_err - GAINS["kd"] * v[6:], atol=1e-12)
 
 
-def test_at_rest_the_target_points_back_to_the_nominal_posture(truth, helpers, make_ctx):
-    q, _ = helpers.perturbed_state(truth, seed=9, q_scale=0.1)
+def test_at_rest_the_target_points_back_to_the_nominal_posture(truth, make_ctx):
+    q, _ = perturbed_state(truth, seed=9, q_scale=0.1)
     v = np.zeros(truth.nv)
     ctx = make_ctx(q, v, StepReferences(stance=("left", "right")))
     _, _, b = PostureTask(**GAINS).residual(ctx)
@@ -34,8 +35,8 @@ def test_at_rest_the_target_points_back_to_the_nominal_posture(truth, helpers, m
     assert np.all(np.abs(truth.q_nominal[7:] - q1) < np.abs(q_err))
 
 
-def test_gains_scale_their_terms(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=10, q_scale=0.1)
+def test_gains_scale_their_terms(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=10, q_scale=0.1)
     ctx = make_ctx(q, v, StepReferences(stance=("left",)))
     base = PostureTask(**GAINS).residual(ctx)[2]
     b_kp = PostureTask(kp=3 * GAINS["kp"], kd=GAINS["kd"]).residual(ctx)[2]

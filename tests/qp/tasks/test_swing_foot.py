@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from mujoco_truth import perturbed_state, rotvec_matrix, rotvec_of
 
 from anchorwbc.qp.context import StepReferences, SwingTarget
 from anchorwbc.qp.tasks import SwingFootTask
@@ -19,11 +20,11 @@ W_DES = np.array([0.3, -0.2, 0.1])
 ALPHA_DES = np.array([-1.0, 0.5, 2.0])
 
 
-def _target(truth, helpers, side, moving=True) -> SwingTarget:
+def _target(truth, side, moving=True) -> SwingTarget:
     pos, rot = truth.site_pose(side)
     z = np.zeros(3)
     return SwingTarget(pos=pos + OFFSET, vel=VEL_DES if moving else z,
-                       acc=ACC_DES if moving else z, rot=helpers.rotvec_matrix(THETA) @ rot,
+                       acc=ACC_DES if moving else z, rot=rotvec_matrix(THETA) @ rot,
                        ang_vel=W_DES if moving else z, ang_acc=ALPHA_DES if moving else z)
 
 
@@ -39,11 +40,11 @@ def _expected(truth, side, q, v, gains) -> np.ndarray:
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
-def test_target_acceleration_is_pd_on_the_sole_pose(truth, helpers, make_ctx, side):
-    q, v = helpers.perturbed_state(truth, seed=1)
+def test_target_acceleration_is_pd_on_the_sole_pose(truth, make_ctx, side):
+    q, v = perturbed_state(truth, seed=1)
     truth.set(q, v)
     stance = tuple(s for s in ("left", "right") if s != side)
-    refs = StepReferences(stance=stance, swing={side: _target(truth, helpers, side)})
+    refs = StepReferences(stance=stance, swing={side: _target(truth, side)})
     ctx = make_ctx(q, v, refs)
     cols, a, b = SwingFootTask(**GAINS).residual(ctx)
     assert cols == ctx.layout.qdd
@@ -51,11 +52,11 @@ def test_target_acceleration_is_pd_on_the_sole_pose(truth, helpers, make_ctx, si
     np.testing.assert_allclose(b, _expected(truth, side, q, v, GAINS), rtol=0, atol=1e-6)
 
 
-def test_each_gain_scales_its_own_error_term(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=2)
+def test_each_gain_scales_its_own_error_term(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=2)
     truth.set(q, v)
     twist = truth.site_jac("right") @ v
-    refs = StepReferences(stance=("left",), swing={"right": _target(truth, helpers, "right")})
+    refs = StepReferences(stance=("left",), swing={"right": _target(truth, "right")})
     ctx = make_ctx(q, v, refs)
     base = SwingFootTask(**GAINS).residual(ctx)[2]
     # the error each gain multiplies (zero in the other block)
@@ -68,13 +69,13 @@ def test_each_gain_scales_its_own_error_term(truth, helpers, make_ctx):
                                    err_msg=name)
 
 
-def test_feedback_moves_the_foot_toward_its_target(truth, helpers, make_ctx):
+def test_feedback_moves_the_foot_toward_its_target(truth, make_ctx):
     """At rest, the task's least-squares acceleration reduces both the position and the
     orientation error of the sole (measured on MuJoCo's kinematics after a short motion)."""
-    q, _ = helpers.perturbed_state(truth, seed=3)
+    q, _ = perturbed_state(truth, seed=3)
     v = np.zeros(truth.nv)
     truth.set(q, v)
-    target = _target(truth, helpers, "right", moving=False)
+    target = _target(truth, "right", moving=False)
     refs = StepReferences(stance=("left",), swing={"right": target})
     ctx = make_ctx(q, v, refs)
     _, a, b = SwingFootTask(**GAINS).residual(ctx)
@@ -88,16 +89,16 @@ def test_feedback_moves_the_foot_toward_its_target(truth, helpers, make_ctx):
     truth.set(q1, v)
     pos, rot = truth.site_pose("right")
     pos_err = np.linalg.norm(target.pos - pos)
-    rot_err = np.linalg.norm(helpers.rotvec_of(target.rot @ rot.T))
+    rot_err = np.linalg.norm(rotvec_of(target.rot @ rot.T))
     assert pos_err < 0.9 * np.linalg.norm(OFFSET)
     assert rot_err < 0.9 * np.linalg.norm(THETA)
     truth.set(q, v)
 
 
-def test_stance_feet_are_not_tracked_and_two_swing_feet_stack(truth, helpers, make_ctx):
-    q, v = helpers.perturbed_state(truth, seed=4)
+def test_stance_feet_are_not_tracked_and_two_swing_feet_stack(truth, make_ctx):
+    q, v = perturbed_state(truth, seed=4)
     truth.set(q, v)
-    swing = {"right": _target(truth, helpers, "right"), "left": _target(truth, helpers, "left")}
+    swing = {"right": _target(truth, "right"), "left": _target(truth, "left")}
     task = SwingFootTask(**GAINS)
     # a target for a stance foot is ignored
     assert task.residual(make_ctx(q, v, StepReferences(stance=("left", "right"),

@@ -1,18 +1,21 @@
-"""Fixtures of the QP task and constraint tests.
+"""Independent reference of the QP task and constraint tests (tests/qp/).
 
-``truth`` is an *independent* reference for the expectations: MuJoCo's own kinematics and
-dynamics of the world's robot model (a separate ``MjModel``/``MjData``, constraints
-disabled), read through ``mj_jacSite``/``mj_jacBody``/``mj_jacSubtreeCom``, ``mj_applyFT``,
-``mj_forward`` and central differences along a trajectory -- never through the nominal
-model's stacked buffers or the task/constraint under test.  ``make_ctx`` builds a real
-:class:`~anchorwbc.qp.context.QPContext` the way the controllers do.
+:class:`Truth` (fixture ``truth`` in conftest.py) is the reference for the expectations:
+MuJoCo's own kinematics and dynamics of the world's robot model (a separate
+``MjModel``/``MjData``, constraints disabled), read through ``mj_jacSite``/``mj_jacBody``/
+``mj_jacSubtreeCom``, ``mj_applyFT``, ``mj_forward`` and central differences along a
+trajectory -- never through the nominal model's stacked buffers or the task/constraint
+under test.  :func:`make_context` builds a real :class:`~anchorwbc.qp.context.QPContext`
+the way the controllers do (fixture ``make_ctx``).
+
+A plain module, not a conftest.py: a conftest in a sub-directory would shadow the module
+name ``conftest`` that tests import ``random_state`` from.
 """
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pytest
 
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.context import QPContext, StepReferences
@@ -158,17 +161,6 @@ def _has_actuator(m, name: str) -> bool:
     return True
 
 
-@pytest.fixture(scope="session")
-def truth(desc) -> Truth:
-    return Truth(desc)
-
-
-@pytest.fixture(scope="session")
-def nominal(desc) -> NominalModel:
-    """The controller's nominal model (tests call ``update`` before use)."""
-    return NominalModel(desc)
-
-
 def perturbed_state(truth: Truth, seed: int, q_scale: float = 0.05, v_scale: float = 0.3):
     """A seeded state near the nominal posture: base displaced and tilted, joints moved,
     every velocity non-zero."""
@@ -182,16 +174,12 @@ def perturbed_state(truth: Truth, seed: int, q_scale: float = 0.05, v_scale: flo
     return q, v
 
 
-@pytest.fixture()
-def make_ctx(nominal):
-    """``make_ctx(q, v, refs, **layout_options) -> QPContext`` at the state (q, v)."""
-
-    def make(q, v, refs: StepReferences, extras: dict | None = None, **layout_options):
-        nominal.update(q, v)
-        layout = VariableLayout(nominal.nv, nominal.nu, refs.stance, **layout_options)
-        return QPContext(nominal, layout, refs, **(extras or {}))
-
-    return make
+def make_context(nominal: NominalModel, q, v, refs: StepReferences,
+                 extras: dict | None = None, **layout_options) -> QPContext:
+    """A QPContext of ``nominal`` updated at (q, v), with its layout for ``refs.stance``."""
+    nominal.update(q, v)
+    layout = VariableLayout(nominal.nv, nominal.nu, refs.stance, **layout_options)
+    return QPContext(nominal, layout, refs, **(extras or {}))
 
 
 def rotvec_matrix(theta: np.ndarray) -> np.ndarray:
@@ -219,17 +207,3 @@ def term_value(term, x: np.ndarray, weight: float = 1.0) -> float:
     y = x[cols] if a is None else a @ x[cols]
     r = y if b is None else y - b
     return float(weight * r @ r)
-
-
-@pytest.fixture()
-def helpers():
-    """The module's plain functions, for the tests (conftest modules are not importable
-    by name from sub-directories)."""
-
-    class H:
-        perturbed_state = staticmethod(perturbed_state)
-        rotvec_matrix = staticmethod(rotvec_matrix)
-        rotvec_of = staticmethod(rotvec_of)
-        term_value = staticmethod(term_value)
-
-    return H
