@@ -49,8 +49,9 @@ ODD_MAX_ROWS_BUG = (
     "Recorder.append decides whether a row is kept with the old stride, then thins (doubling "
     "the stride) and still writes that row: with an odd max_rows the row that triggers the "
     "thinning (index max_rows * stride) is not a multiple of the new stride, so the kept rows "
-    "are unevenly spaced (max_rows=7, n=77 keeps 0, 12, 24, 40, 48, 64) and "
-    "sum(col) * stride is no longer the integral. The default MAX_ROWS = 2**17 is even.")
+    "are not spaced at stride (max_rows=7, n=77 keeps 0, 12, 24, 40, 48, 64; max_rows=3, n=16 "
+    "keeps 0, 4, 8 with stride 8) and sum(col) * stride is no longer the integral. The "
+    "default MAX_ROWS = 2**17 is even.")
 
 
 @pytest.mark.parametrize(("max_rows", "n"), [
