@@ -45,19 +45,8 @@ def test_save_load_round_trip_with_meta(tmp_path):
     assert meta == {"alpha": 1.5e-3, "controller": "proposed", "beta": 0.25, "log_stride": 1}
 
 
-ODD_MAX_ROWS_BUG = (
-    "Recorder.append decides whether a row is kept with the old stride, then thins (doubling "
-    "the stride) and still writes that row: with an odd max_rows the row that triggers the "
-    "thinning (index max_rows * stride) is not a multiple of the new stride, so the kept rows "
-    "are not spaced at stride (max_rows=7, n=77 keeps 0, 12, 24, 40, 48, 64; max_rows=3, n=16 "
-    "keeps 0, 4, 8 with stride 8) and sum(col) * stride is no longer the integral. The "
-    "default MAX_ROWS = 2**17 is even.")
-
-
 @pytest.mark.parametrize(("max_rows", "n"), [
-    (8, 64), (8, 96), (10, 1000), (2, 32),
-    pytest.param(7, 77, marks=pytest.mark.xfail(strict=True, reason=ODD_MAX_ROWS_BUG)),
-    pytest.param(3, 16, marks=pytest.mark.xfail(strict=True, reason=ODD_MAX_ROWS_BUG)),
+    (8, 64), (8, 96), (10, 1000), (2, 32), (7, 77), (3, 16),  # odd max_rows too
 ])
 def test_thinning_keeps_evenly_spaced_rows(tmp_path, max_rows, n):
     rec = Recorder(max_rows=max_rows)
