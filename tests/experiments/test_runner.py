@@ -229,11 +229,12 @@ def test_crashing_trial_is_recorded_and_others_complete(tmp_path: Path) -> None:
         assert {k: r["success"] for k, r in rows.items()} == {
             k: v for k, v in expected.items() if k != ("standard", 3)
         }
-        # Crashed trials count as done, unless retry_errors is asked for.
-        assert run_campaign(store, meta, build_specs(meta), dummy_trial, progress=False).ran == 0
-        retried = run_campaign(
-            store, meta, build_specs(meta), dummy_trial, progress=False, retry_errors=True
+        # Crashed trials are kept with retry_errors=False, and re-run by default.
+        kept = run_campaign(
+            store, meta, build_specs(meta), dummy_trial, progress=False, retry_errors=False
         )
+        assert kept.ran == 0 and kept.errors == 1
+        retried = run_campaign(store, meta, build_specs(meta), dummy_trial, progress=False)
         assert retried.ran == 1 and retried.errors == 0
         assert outcomes(store, meta.campaign_id) == expected
 

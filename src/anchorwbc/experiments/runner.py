@@ -27,13 +27,26 @@ Failure handling
   terminated, in-flight trials are dropped, everything already recorded stays, and
   :class:`CampaignInterrupted` (a ``KeyboardInterrupt`` carrying the summary) is raised.
   Re-running the same command resumes.
-* Crashed trials count as done on resume unless ``retry_errors=True``.
+* The parent is SIGKILLed -> its workers die with it (:mod:`.lifetime`: parent-death signal
+  plus a watchdog thread in each worker), so no orphan keeps running or waiting.
+* Crashed trials are re-run on resume (``retry_errors=True``, the default); pass
+  ``retry_errors=False`` to keep them as they are.
+
+Concurrent runs
+---------------
+Each trial is claimed in the store right before it is submitted (:mod:`.claims`), so two
+processes running the same campaign on one file split the trials instead of both running
+all of them. Trials claimed by another live run are retried after this run's own ones,
+every :data:`WAIT_POLL_S` seconds, until they are recorded or their claim goes stale (the
+claimant died or its lease expired) and is taken over: a run returns when every requested
+trial is recorded.
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 import signal
 import threading
 import time
@@ -53,6 +66,8 @@ from typing import Any
 
 import numpy as np
 
+from .claims import TrialClaims
+from .lifetime import die_with_parent
 from .progress import ProgressReporter
 from .store import (
     TRIAL_COLUMNS,
@@ -74,6 +89,7 @@ __all__ = [
     "TrialFn",
     "TrialSpec",
     "build_specs",
+    "cap_workers",
     "error_row",
     "execute_trial",
     "run_campaign",
@@ -86,6 +102,7 @@ FAILURE_WORKER_DIED = "worker_died"
 RAY_MAX_RETRIES = 2
 RAY_INSTALL_HINT = 'pip install -e ".[ray]"'
 DEFAULT_START_METHOD = "spawn"
+WAIT_POLL_S = 1.0
 
 _IDENTITY_COLUMNS = ("campaign_id", "scenario", "controller", "trial", "seed")
 _RESULT_COLUMNS = frozenset(TRIAL_COLUMNS) - {"id", "finished_utc", *_IDENTITY_COLUMNS}
@@ -269,28 +286,58 @@ def error_row(
     return row
 
 
-def _ignore_sigint() -> None:
-    """Pool initializer: only the parent handles Ctrl-C (it terminates the workers)."""
+def _worker_init(parent_pid: int | None) -> None:
+    """Pool initializer: only the parent handles Ctrl-C (it terminates the workers), and
+    the worker dies with its parent (see :func:`.lifetime.die_with_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent_pid)
+
+
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(len(os.sched_getaffinity(0)), 1)
+    return os.cpu_count() or 1
+
+
+def cap_workers(workers: int, backend: str = "local") -> tuple[int, str | None]:
+    """The local worker count limited to :func:`usable_cpus`, and a note when it was cut.
+
+    Ray's ``workers`` (tasks in flight on a cluster) and invalid counts (< 1, rejected
+    later with their own message) are returned as they are.
+    """
+    cpus = usable_cpus()
+    if backend != "local" or workers <= cpus:
+        return workers, None
+    return cpus, f"--workers {workers} capped at {cpus}, the number of usable CPUs"
 
 
 # ---------------------------------------------------------------------------- local backend
 Record = Callable[[dict[str, Any]], None]
+Claim = Callable[[TrialSpec], bool]
 
 
-def _run_in_process(specs: Iterable[TrialSpec], trial_fn: TrialFn, record: Record) -> None:
+def _run_in_process(
+    specs: Iterable[TrialSpec], trial_fn: TrialFn, record: Record, claim: Claim
+) -> None:
     for spec in specs:
-        record(execute_trial(trial_fn, spec, catch_all=False))
+        if claim(spec):
+            record(execute_trial(trial_fn, spec, catch_all=False))
 
 
 class _LocalPool:
     """A shared process pool plus single-use isolation pools for crash suspects."""
 
-    def __init__(self, trial_fn: TrialFn, workers: int, record: Record, start_method: str):
+    def __init__(
+        self, trial_fn: TrialFn, workers: int, record: Record, start_method: str, claim: Claim
+    ) -> None:
         self._fn = trial_fn
         self._limit = workers
         self._record = record
+        self._claim = claim
         self._ctx = multiprocessing.get_context(start_method)
+        # Workers of spawn/fork are our children; forkserver's are the server's.
+        self._parent_pid = None if start_method == "forkserver" else os.getpid()
         self._shared: ProcessPoolExecutor | None = None
         self._queue: deque[TrialSpec] = deque()
         self._suspects: deque[TrialSpec] = deque()
@@ -312,7 +359,9 @@ class _LocalPool:
             self._shutdown_all()
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(workers, mp_context=self._ctx, initializer=_ignore_sigint)
+        return ProcessPoolExecutor(
+            workers, mp_context=self._ctx, initializer=_worker_init, initargs=(self._parent_pid,)
+        )
 
     def _fill(self) -> None:
         while self._suspects and len(self._inflight) < self._limit:
@@ -322,6 +371,8 @@ class _LocalPool:
             self._inflight[future] = _InFlight(spec, pool, isolated=True)
         while self._queue and len(self._inflight) < self._limit:
             spec = self._queue.popleft()
+            if not self._claim(spec):
+                continue
             future = self._submit_shared(spec)
             self._inflight[future] = _InFlight(spec, self._shared_pool())
 
@@ -348,7 +399,7 @@ class _LocalPool:
         try:
             row = future.result()
         except CancelledError:  # queued on a pool discarded after a worker death
-            self._queue.appendleft(job.spec)
+            self._queue.appendleft(job.spec)  # still claimed by us: the claim is renewed
         except BrokenProcessPool:
             self._on_worker_death(job)
         except Exception:  # e.g. the spec or the result could not be pickled
@@ -412,9 +463,10 @@ def _run_ray(
     trial_fn: TrialFn,
     workers: int,
     record: Record,
-    ray_address: str | None,
-    ray_init_kwargs: Mapping[str, Any] | None,
+    claim: Claim,
+    options: Mapping[str, Any],
 ) -> None:
+    ray_address, ray_init_kwargs = options["ray_address"], options["ray_init_kwargs"]
     ray = _import_ray()
     started = not ray.is_initialized()
     if started:
@@ -425,21 +477,30 @@ def _run_ray(
         limit = workers if workers > 0 else max(int(ray.cluster_resources().get("CPU", 1)), 1)
         remote = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(execute_trial)
         fn_ref = ray.put(trial_fn)
-        _ray_loop(ray, remote, fn_ref, deque(specs), limit, record)
+        _ray_loop(ray, remote, fn_ref, deque(specs), limit, record, claim)
     finally:
         if started:
             ray.shutdown()
 
 
 def _ray_loop(
-    ray: Any, remote: Any, fn_ref: Any, queue: deque[TrialSpec], limit: int, record: Record
+    ray: Any,
+    remote: Any,
+    fn_ref: Any,
+    queue: deque[TrialSpec],
+    limit: int,
+    record: Record,
+    claim: Claim,
 ) -> None:
     inflight: dict[Any, TrialSpec] = {}
     try:
         while queue or inflight:
             while queue and len(inflight) < limit:
                 spec = queue.popleft()
-                inflight[remote.remote(fn_ref, spec)] = spec
+                if claim(spec):
+                    inflight[remote.remote(fn_ref, spec)] = spec
+            if not inflight:
+                break
             ready, _ = ray.wait(list(inflight), num_returns=1)
             for ref in ready:
                 spec = inflight.pop(ref)
@@ -558,16 +619,41 @@ def _dispatch(
     trial_fn: TrialFn,
     workers: int,
     record: Record,
+    claim: Claim,
     options: dict[str, Any],
 ) -> None:
     if backend == "ray":
-        _run_ray(
-            specs, trial_fn, workers, record, options["ray_address"], options["ray_init_kwargs"]
-        )
+        _run_ray(specs, trial_fn, workers, record, claim, options)
     elif options["in_process"]:
-        _run_in_process(specs, trial_fn, record)
+        _run_in_process(specs, trial_fn, record, claim)
     else:
-        _LocalPool(trial_fn, workers, record, options["start_method"]).run(specs)
+        _LocalPool(trial_fn, workers, record, options["start_method"], claim).run(specs)
+
+
+def _run_claimed(
+    store: ResultStore,
+    todo: Sequence[TrialSpec],
+    dispatch: Callable[[Sequence[TrialSpec], Claim], None],
+    retry_errors: bool,
+    reporter: ProgressReporter,
+) -> int:
+    """Run ``todo`` claiming each trial, then wait for (or take over) the trials other
+    runs hold until every one is recorded. Returns how many others recorded."""
+    with TrialClaims(store, retry_errors) as claims:
+        pending: Sequence[TrialSpec] = todo
+        waiting_said = False
+        while pending:
+            dispatch(pending, claims.claim)
+            pending = claims.take_busy()
+            if pending and not waiting_said:
+                reporter.message(
+                    f"waiting for {len(pending)} trials that another process is running "
+                    "(taken over if it dies)"
+                )
+                waiting_said = True
+            if pending:
+                time.sleep(WAIT_POLL_S)
+        return claims.done_elsewhere
 
 
 def run_campaign(
@@ -580,7 +666,7 @@ def run_campaign(
     ray_address: str | None = None,
     progress: bool = True,
     *,
-    retry_errors: bool = False,
+    retry_errors: bool = True,
     in_process: bool | None = None,
     on_result: Callable[[dict[str, Any]], None] | None = None,
     start_method: str = DEFAULT_START_METHOD,
@@ -597,7 +683,8 @@ def run_campaign(
         backend: ``"local"`` (process pool) or ``"ray"``.
         ray_address: Ray cluster address (``None``: start/attach a local Ray).
         progress: Show a progress line on stderr.
-        retry_errors: Re-run trials recorded as crashed (``error`` not NULL).
+        retry_errors: Re-run trials recorded as crashed (``error`` not NULL); False keeps
+            them as they are.
         in_process: Run trials in this process (default: ``workers == 1``, local backend).
             In-process runs cannot survive a segfault of the trial.
         on_result: Called with each row after it is recorded (raising
@@ -646,13 +733,20 @@ def run_campaign(
     }
     start = time.monotonic()
     interrupted = False
+
+    def dispatch(specs: Sequence[TrialSpec], claim: Claim) -> None:
+        _dispatch(backend, specs, trial_fn, workers, recorder, claim, options)
+
+    elsewhere = 0
     try:
         with _sigterm_as_interrupt():
-            _dispatch(backend, todo, trial_fn, workers, recorder, options)
+            elsewhere = _run_claimed(store, todo, dispatch, retry_errors, reporter)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         reporter.close()
+    if elsewhere:
+        reporter.message(f"{elsewhere} of the trials to run were recorded by another process")
     counts, errors = _counts(store, meta.campaign_id, keys, meta.controllers)
     summary = CampaignSummary(
         campaign_id=meta.campaign_id,

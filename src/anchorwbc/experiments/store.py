@@ -29,9 +29,33 @@ Design decisions
   and the new one ignored (first result wins; trials are deterministic in their seed). An
   existing *crashed* row (``error IS NOT NULL``) is replaced, so crashed trials can be retried.
 * **Durability.** WAL journal mode; every :meth:`record_trial` is its own transaction, so a
-  kill loses at most the trials in flight. Only one process is expected to write at a time
-  (the campaign parent; workers return results), but several processes may open the file
-  sequentially or read concurrently.
+  kill loses at most the trials in flight. Several campaign processes may write the same
+  file at once: a trial is *claimed* (``claims`` table, see :meth:`ResultStore.try_claim`)
+  before it runs, in an ``IMMEDIATE`` transaction, so two processes never run the same trial;
+  recording a trial drops its claim in the same transaction.
+* **Not our file.** Opening checks the file before anything is written: a directory, a file
+  that is not SQLite, a damaged database, another program's database or tables of another
+  schema raise :class:`StoreError` (a one-line message naming the file) and leave the file
+  byte-for-byte untouched. ``ResultStore(path, readonly=True)`` (the report, ``campaigns``)
+  opens ``file:...?mode=ro`` and never creates, migrates or alters anything.
+
+Schema versions and migration
+-----------------------------
+The schema version is ``PRAGMA user_version`` (:data:`SCHEMA_VERSION`):
+
+* 0 -- an empty database (no tables): a writer creates the current schema.
+* 1 -- ``campaigns`` and ``trials`` with the columns of :data:`CAMPAIGN_COLUMNS` and
+  :data:`TRIAL_COLUMNS` (the first released layout).
+* 2 -- adds the ``claims`` table (:data:`CLAIM_COLUMNS`) for concurrent campaigns.
+
+Opening a store *for writing* runs the steps of :data:`MIGRATIONS` from the stored version up
+to :data:`SCHEMA_VERSION`, all in one transaction (a failure leaves the file as it was). A
+read-only open accepts any version from :data:`OLDEST_SCHEMA_VERSION` to
+:data:`SCHEMA_VERSION` as is. A newer version is refused (upgrade anchorwbc). To change the
+schema: bump :data:`SCHEMA_VERSION`, add the step ``old -> old + 1`` to :data:`MIGRATIONS`
+(``CREATE TABLE``/``ALTER TABLE ... ADD COLUMN`` with a default, never dropping data) and
+teach :func:`_schema_problem` the new version's required tables; docs/reliability.md keeps
+the same list.
 """
 
 from __future__ import annotations
@@ -46,8 +70,10 @@ import platform
 import sqlite3
 import subprocess
 import sys
+import time
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
@@ -55,9 +81,14 @@ from typing import Any
 
 __all__ = [
     "CAMPAIGN_COLUMNS",
+    "CLAIM_COLUMNS",
+    "MIGRATIONS",
+    "SCHEMA_VERSION",
     "TRIAL_COLUMNS",
     "CampaignConflictError",
+    "ClaimOwner",
     "ResultStore",
+    "StoreError",
     "campaign_id",
     "canonical_json",
     "collect_versions",
@@ -66,7 +97,10 @@ __all__ = [
     "utc_now",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+OLDEST_SCHEMA_VERSION = 1
+CLAIM_DONE, CLAIM_BUSY, CLAIM_TAKEN = "done", "busy", "claimed"
+BUSY_TIMEOUT_S = 30.0
 CAMPAIGN_ID_LENGTH = 16
 VERSIONED_PACKAGES = ("numpy", "scipy", "mujoco", "daqp", "proxsuite", "anchorwbc", "ray")
 
@@ -108,6 +142,19 @@ TRIAL_COLUMNS: dict[str, str] = {
     "finished_utc": "TEXT NOT NULL",
 }
 
+#: Column name -> SQL declaration of the ``claims`` table (schema version 2): one row per
+#: trial being run, by whom, and until when the lease holds without a renewal.
+CLAIM_COLUMNS: dict[str, str] = {
+    "campaign_id": "TEXT NOT NULL",
+    "controller": "TEXT NOT NULL",
+    "trial": "INTEGER NOT NULL",
+    "owner": "TEXT NOT NULL",
+    "host": "TEXT NOT NULL",
+    "pid": "INTEGER NOT NULL",
+    "pid_started": "REAL",
+    "lease_until": "REAL NOT NULL",
+}
+
 _CAMPAIGN_JSON = ("controllers", "config_json", "versions_json", "machine_json")
 _TRIAL_JSON = ("disturbance_json", "extra_json")
 _TRIAL_REQUIRED = ("campaign_id", "scenario", "controller", "trial", "seed", "success")
@@ -116,6 +163,23 @@ _TRIAL_KEY = ("campaign_id", "controller", "trial")
 
 class CampaignConflictError(ValueError):
     """A campaign id is already registered with a different scenario, seed or config."""
+
+
+class StoreError(ValueError):
+    """The file cannot be used as a result store; the message is one line naming the file."""
+
+
+@dataclass(frozen=True)
+class ClaimOwner:
+    """Who holds a claim: a random token per campaign run, plus the process that runs it.
+
+    ``pid_started`` (the process start time) tells a live claimant from a recycled pid.
+    """
+
+    token: str
+    host: str
+    pid: int
+    pid_started: float | None
 
 
 def utc_now() -> str:
@@ -242,20 +306,92 @@ def _scalar(value: Any) -> Any:
 class ResultStore:
     """SQLite-backed store of campaigns and trial results.
 
-    Usable as a context manager. Opening creates the schema if missing (and adds any
-    columns introduced by a newer version of this module).
+    Usable as a context manager. Opening for writing checks that the file is an empty
+    database or a result store (:class:`StoreError` otherwise, file untouched), then creates
+    or migrates the schema (see the module docstring). ``readonly=True`` opens the file
+    read-only (``mode=ro``; ``immutable=1`` when no writer has it open, so nothing is
+    created next to it either) and only accepts an existing store.
     """
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, readonly: bool = False) -> None:
         self.path = str(path)
-        if self.path != ":memory:":
-            Path(self.path).parent.mkdir(parents=True, exist_ok=True)
-        self._conn = sqlite3.connect(self.path, timeout=30.0)
+        self.readonly = readonly
+        self._immutable = False
+        if self.path == ":memory:":
+            if readonly:
+                raise StoreError(":memory: cannot be opened read-only")
+            self._conn = sqlite3.connect(self.path)
+        elif readonly:
+            self._conn = self._open_readonly()
+        else:
+            self._conn = self._open_for_writing()
         self._conn.row_factory = sqlite3.Row
-        self._conn.execute("PRAGMA journal_mode=WAL")
-        self._conn.execute("PRAGMA synchronous=NORMAL")
-        self._conn.execute("PRAGMA foreign_keys=ON")
-        self._create_schema()
+        try:
+            self._prepare()
+        except BaseException:
+            self._conn.close()
+            raise
+
+    # ------------------------------------------------------------------ opening
+    def _open_readonly(self) -> sqlite3.Connection:
+        _check_file(self.path, must_exist=True)
+        wal = Path(self.path + "-wal")
+        # No -wal file: no connection has the database open, so it can be read as an
+        # immutable file (no -shm/-wal is created; works in a read-only directory).
+        # :meth:`snapshot_is_stale` tells a reader whether a writer appeared meanwhile.
+        self._immutable = not wal.exists()
+        query = "mode=ro&immutable=1" if self._immutable else "mode=ro"
+        uri = f"{Path(self.path).resolve().as_uri()}?{query}"
+        return sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_S)
+
+    def _open_for_writing(self) -> sqlite3.Connection:
+        path = Path(self.path)
+        _check_file(self.path, must_exist=False)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"{path}: cannot create {path.parent} ({exc.strerror})") from None
+        _check_writable(path)
+        return sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S)
+
+    def _prepare(self) -> None:
+        try:
+            if self.readonly:
+                problem = _schema_problem(self._conn)
+                if problem is not None:
+                    raise StoreError(f"{self.path}: {problem}")
+            else:
+                self._conn.execute("PRAGMA foreign_keys=ON")
+                self._migrate()
+                self._conn.execute("PRAGMA journal_mode=WAL")
+                self._conn.execute("PRAGMA synchronous=NORMAL")
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: {_sqlite_problem(exc)}") from None
+
+    def _migrate(self) -> None:
+        """Validate, then create or upgrade the schema in one IMMEDIATE transaction."""
+        with self._immediate():
+            version = _user_version(self._conn)
+            if version == 0 and not _tables(self._conn):
+                version = _create_v1(self._conn)
+            problem = _schema_problem(self._conn)
+            if problem is not None:
+                raise StoreError(f"{self.path}: {problem}")
+            while version < SCHEMA_VERSION:
+                MIGRATIONS[version](self._conn)
+                version += 1
+                self._conn.execute(f"PRAGMA user_version={version}")
+
+    @contextlib.contextmanager
+    def _immediate(self) -> Iterator[None]:
+        """A write transaction that takes the database's write lock at once."""
+        self._conn.execute("BEGIN IMMEDIATE")
+        try:
+            yield
+        except BaseException:
+            self._conn.rollback()
+            raise
+        self._conn.commit()
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -273,29 +409,19 @@ class ResultStore:
     ) -> None:
         self.close()
 
-    def _create_schema(self) -> None:
-        with self._conn:
-            self._conn.execute(_create_table_sql("campaigns", CAMPAIGN_COLUMNS, ()))
-            unique = f"UNIQUE ({', '.join(_TRIAL_KEY)})"
-            self._conn.execute(_create_table_sql("trials", TRIAL_COLUMNS, (unique,)))
-            self._add_missing_columns("campaigns", CAMPAIGN_COLUMNS)
-            self._add_missing_columns("trials", TRIAL_COLUMNS)
-            self._conn.execute(
-                "CREATE INDEX IF NOT EXISTS trials_scenario ON trials (scenario, campaign_id)"
-            )
-            self._conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
+    def snapshot_is_stale(self) -> bool:
+        """True if this read-only view was opened immutable and a writer appeared since
+        (a ``-wal`` file exists now): what was read may be torn, read it again."""
+        return self._immutable and Path(self.path + "-wal").exists()
 
-    def _add_missing_columns(self, table: str, columns: Mapping[str, str]) -> None:
-        existing = {row["name"] for row in self._conn.execute(f"PRAGMA table_info({table})")}
-        for name, decl in columns.items():
-            if name not in existing:
-                # ALTER TABLE cannot add NOT NULL/PRIMARY KEY columns without a default.
-                plain = decl.split()[0]
-                self._conn.execute(f"ALTER TABLE {table} ADD COLUMN {name} {plain}")
+    @property
+    def schema_version(self) -> int:
+        """``PRAGMA user_version`` of the file."""
+        return _user_version(self._conn)
 
     def columns(self, table: str) -> list[str]:
         """Column names of ``table`` as stored in the database file."""
-        if table not in ("campaigns", "trials"):
+        if table not in ("campaigns", "trials", "claims"):
             raise ValueError(f"unknown table {table!r}")
         return [row["name"] for row in self._conn.execute(f"PRAGMA table_info({table})")]
 
@@ -327,7 +453,7 @@ class ResultStore:
             The stored campaign row (decoded, see :meth:`campaigns`).
         """
         config_json = canonical_json(config)
-        with self._conn:
+        with self._immediate():
             existing = self._campaign_row(campaign_id)
             if existing is None:
                 self._insert_campaign(
@@ -422,7 +548,8 @@ class ResultStore:
         JSON columns (``disturbance_json``, ``extra_json``) accept Python objects or JSON
         strings; ``finished_utc`` defaults to now. An existing finished row with the same
         ``(campaign_id, controller, trial)`` is kept (the new row is ignored); an existing
-        crashed row (``error`` not NULL) is replaced.
+        crashed row (``error`` not NULL) is replaced. The trial's claim, whoever holds it,
+        is dropped in the same transaction.
 
         Returns:
             True if a row was inserted or replaced, False if the duplicate was ignored.
@@ -436,8 +563,12 @@ class ResultStore:
             f"ON CONFLICT ({', '.join(_TRIAL_KEY)}) DO UPDATE SET {updates} "
             "WHERE trials.error IS NOT NULL"
         )
-        with self._conn:
+        key = tuple(values[name] for name in _TRIAL_KEY)
+        with self._immediate():
             cursor = self._conn.execute(sql, values)
+            self._conn.execute(
+                "DELETE FROM claims WHERE campaign_id = ? AND controller = ? AND trial = ?", key
+            )
         return cursor.rowcount > 0
 
     def trials(
@@ -465,10 +596,188 @@ class ResultStore:
         )
         return {row[0]: (int(row[1]), int(row[2])) for row in rows}
 
+    # ------------------------------------------------------------------ claims
+    def try_claim(
+        self,
+        key: tuple[str, str, int],
+        owner: ClaimOwner,
+        *,
+        retry_errors: bool,
+        lease_s: float,
+        is_stale: Callable[[Mapping[str, Any], float], bool],
+        now: float | None = None,
+    ) -> str:
+        """Claim trial ``key = (campaign_id, controller, trial)`` for ``owner``.
 
+        In one IMMEDIATE transaction: a recorded trial (a crashed one too, unless
+        ``retry_errors``) is :data:`CLAIM_DONE`; a claim of another owner that
+        ``is_stale(claim, now)`` does not call stale is :data:`CLAIM_BUSY`; otherwise the
+        claim is (re)written for ``owner`` with a lease of ``lease_s`` seconds and
+        :data:`CLAIM_TAKEN` is returned (taking over a stale claim, or renewing our own).
+        """
+        now = time.time() if now is None else now
+        where = "campaign_id = ? AND controller = ? AND trial = ?"
+        with self._immediate():
+            row = self._conn.execute(f"SELECT error FROM trials WHERE {where}", key).fetchone()
+            if row is not None and (row["error"] is None or not retry_errors):
+                return CLAIM_DONE
+            claim = self._conn.execute(f"SELECT * FROM claims WHERE {where}", key).fetchone()
+            if claim is not None and claim["owner"] != owner.token:
+                if not is_stale(dict(claim), now):
+                    return CLAIM_BUSY
+            values = (*key, owner.token, owner.host, owner.pid, owner.pid_started, now + lease_s)
+            self._conn.execute(
+                f"INSERT OR REPLACE INTO claims ({', '.join(CLAIM_COLUMNS)}) "
+                f"VALUES ({', '.join('?' * len(CLAIM_COLUMNS))})",
+                values,
+            )
+        return CLAIM_TAKEN
+
+    def renew_claims(self, token: str, lease_s: float, now: float | None = None) -> int:
+        """Extend the lease of every claim of ``token``; returns how many it holds."""
+        now = time.time() if now is None else now
+        with self._immediate():
+            cursor = self._conn.execute(
+                "UPDATE claims SET lease_until = ? WHERE owner = ?", (now + lease_s, token)
+            )
+        return int(cursor.rowcount)
+
+    def release_claims(self, token: str) -> int:
+        """Drop every claim of ``token`` (a run that stops); returns how many there were."""
+        with self._immediate():
+            cursor = self._conn.execute("DELETE FROM claims WHERE owner = ?", (token,))
+        return int(cursor.rowcount)
+
+    def claims(self, campaign_id: str | None = None) -> list[dict[str, Any]]:
+        """Current claims (all, or of one campaign); empty for a store before version 2."""
+        if "claims" not in _tables(self._conn):
+            return []
+        sql, params = "SELECT * FROM claims", ()
+        if campaign_id is not None:
+            sql, params = sql + " WHERE campaign_id = ?", (campaign_id,)
+        rows = self._conn.execute(sql + " ORDER BY campaign_id, trial, controller", params)
+        return [dict(row) for row in rows]
+
+
+# ---------------------------------------------------------------------------- schema
 def _create_table_sql(table: str, columns: Mapping[str, str], constraints: Iterable[str]) -> str:
     parts = [f"{name} {decl}" for name, decl in columns.items()] + list(constraints)
     return f"CREATE TABLE IF NOT EXISTS {table} ({', '.join(parts)})"
+
+
+def _create_v1(conn: sqlite3.Connection) -> int:
+    """Schema version 1 in an empty database: ``campaigns`` and ``trials``."""
+    conn.execute(_create_table_sql("campaigns", CAMPAIGN_COLUMNS, ()))
+    unique = f"UNIQUE ({', '.join(_TRIAL_KEY)})"
+    conn.execute(_create_table_sql("trials", TRIAL_COLUMNS, (unique,)))
+    conn.execute("CREATE INDEX IF NOT EXISTS trials_scenario ON trials (scenario, campaign_id)")
+    conn.execute("PRAGMA user_version=1")
+    return 1
+
+
+def _add_claims(conn: sqlite3.Connection) -> None:
+    """Migration 1 -> 2: the ``claims`` table of concurrent campaigns."""
+    key = f"PRIMARY KEY ({', '.join(_TRIAL_KEY)})"
+    conn.execute(_create_table_sql("claims", CLAIM_COLUMNS, (key,)))
+
+
+#: ``version -> step`` upgrading a store from ``version`` to ``version + 1`` (in the open
+#: transaction; the caller then sets ``PRAGMA user_version``).
+MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {1: _add_claims}
+
+#: Tables (with their required columns) of each schema version.
+_SCHEMA_TABLES: dict[int, dict[str, Mapping[str, str]]] = {
+    1: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS},
+    2: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS, "claims": CLAIM_COLUMNS},
+}
+
+
+def _user_version(conn: sqlite3.Connection) -> int:
+    return int(conn.execute("PRAGMA user_version").fetchone()[0])
+
+
+def _tables(conn: sqlite3.Connection) -> set[str]:
+    rows = conn.execute(
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
+    )
+    return {str(row[0]) for row in rows}
+
+
+def _names(items: Iterable[str], limit: int = 5) -> str:
+    names = sorted(items)
+    more = f" and {len(names) - limit} more" if len(names) > limit else ""
+    return ", ".join(names[:limit]) + more
+
+
+def _schema_problem(conn: sqlite3.Connection) -> str | None:
+    """Why the database is not a usable result store, or None if it is one."""
+    version, tables = _user_version(conn), _tables(conn)
+    if not tables:
+        return "empty database, not a result store (no campaigns recorded)"
+    if not {"campaigns", "trials"} & tables:
+        return f"not an anchorwbc result store (its tables: {_names(tables)})"
+    if version > SCHEMA_VERSION:
+        return (f"schema version {version} is newer than this anchorwbc's "
+                f"({SCHEMA_VERSION}); upgrade anchorwbc to use it")
+    expected = _SCHEMA_TABLES[max(version, OLDEST_SCHEMA_VERSION)]
+    for table in sorted(tables & set(expected)):
+        present = {str(row[1]) for row in conn.execute(f"PRAGMA table_info({table})")}
+        missing = [name for name in expected[table] if name not in present]
+        if missing:
+            return f"table {table} has another schema (no column {_names(missing)})"
+    absent = set(expected) - tables
+    if absent:
+        return f"not an anchorwbc result store (no {_names(absent)} table)"
+    if version < OLDEST_SCHEMA_VERSION:
+        return "not an anchorwbc result store (no schema version)"
+    return None
+
+
+_SQLITE_PROBLEMS = {
+    "file is not a database": "not an SQLite database (damaged, or another format)",
+    "database disk image is malformed": "damaged SQLite database (malformed)",
+    "attempt to write a readonly database": "read-only (a campaign needs to write to it)",
+    "unable to open database file": "cannot be opened (unable to open database file)",
+    "database is locked": f"locked by another process for more than {BUSY_TIMEOUT_S:g} s",
+}
+
+
+def _sqlite_problem(exc: sqlite3.DatabaseError) -> str:
+    """A short description of an sqlite3 error met while opening a store."""
+    text = str(exc)
+    for pattern, problem in _SQLITE_PROBLEMS.items():
+        if pattern in text:
+            return problem
+    return f"SQLite error: {text}"
+
+
+def _check_file(path: str, must_exist: bool) -> None:
+    """Refuse a directory or a special file before SQLite sees the path.
+
+    The file itself is never opened here: closing any descriptor of a database file drops
+    the POSIX locks that SQLite connections of this process hold on it (a classic way to
+    corrupt a database). A file that is not SQLite is reported by SQLite itself, read-only.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise StoreError(f"{path}: is a directory, not a result file")
+    if not p.exists():
+        if must_exist:
+            raise StoreError(f"{path}: no such result file")
+        return
+    if not p.is_file():
+        raise StoreError(f"{path}: not a regular file")
+    if must_exist and p.stat().st_size == 0:
+        raise StoreError(f"{path}: empty file, not a result store")
+
+
+def _check_writable(path: Path) -> None:
+    """A campaign writes the file and creates ``-wal``/``-shm`` files next to it."""
+    if path.exists() and not os.access(path, os.W_OK):
+        raise StoreError(f"{path}: read-only file (a campaign needs to write to it)")
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise StoreError(f"{path}: read-only directory {path.parent} (a campaign needs to "
+                         "create files next to the result file)")
 
 
 def _decode_row(row: sqlite3.Row, json_columns: Sequence[str]) -> dict[str, Any]:
