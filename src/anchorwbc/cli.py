@@ -99,7 +99,19 @@ def _cmd_walk(args: argparse.Namespace) -> int:
     return _run_and_report(run_walk, config, write_outputs, args)
 
 
+def _capped_workers(args: argparse.Namespace) -> int:
+    """``--workers``, capped at the usable CPUs for the local backend (with a note)."""
+    from anchorwbc.experiments.runner import cap_workers  # noqa: PLC0415
+
+    workers, note = cap_workers(args.workers, args.backend)
+    if note:
+        print(f"anchorwbc: note: {note}", file=sys.stderr)
+    return workers
+
+
 def _cmd_campaign(args: argparse.Namespace) -> int:
+    import sqlite3  # noqa: PLC0415
+
     from anchorwbc.experiments.campaign import (  # noqa: PLC0415
         format_summary,
         parse_overrides,
@@ -110,13 +122,22 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     try:
         summary = run_scenario_campaign(
-            args.scenario, args.trials, controllers, args.seed, args.workers, args.backend,
-            args.db, ray_address=args.ray_address, overrides=parse_overrides(args.set),
-            progress=not args.no_progress)
+            args.scenario, args.trials, controllers, args.seed, _capped_workers(args),
+            args.backend, args.db, ray_address=args.ray_address,
+            overrides=parse_overrides(args.set), progress=not args.no_progress,
+            retry_errors=not args.keep_errors)
     except CampaignInterrupted as exc:
         print(format_summary(args.scenario, exc.summary, args.db), file=sys.stderr)
         return 130
+    except sqlite3.DatabaseError as exc:  # the file went bad while the campaign ran
+        print(f"anchorwbc: error: {args.db}: {exc}", file=sys.stderr)
+        return 2
     print(format_summary(args.scenario, summary, args.db))
+    if summary.errors:
+        print(f"anchorwbc: {summary.errors} of {summary.total} trials crashed (error column "
+              f"of {args.db}); re-run to retry them" + ("" if args.keep_errors else
+              ", or add --keep-errors to keep them"), file=sys.stderr)
+        return 1
     return 0
 
 
@@ -124,11 +145,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
 
     try:
-        path = write_report(args.db, args.out)
+        path = write_report(args.db, args.out, campaign=args.campaign)
     except FileNotFoundError as exc:
         print(f"anchorwbc: error: {exc}", file=sys.stderr)
         return 2
     print(path)
+    return 0
+
+
+def _cmd_campaigns(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.inventory import format_inventory  # noqa: PLC0415
+
+    print(format_inventory(args.db))
     return 0
 
 
@@ -140,7 +168,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     t0 = time.perf_counter()
     try:
-        path = reproduce(args.out, workers=args.workers, quick=args.quick, seed=args.seed,
+        path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,
+                         seed=args.seed,
                          backend=args.backend, ray_address=args.ray_address,
                          progress=not args.no_progress)
     except CampaignInterrupted:
@@ -172,13 +201,21 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     camp.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
     camp.add_argument("--set", action="append", metavar="KEY=VALUE",
                       help="scenario option override (JSON value), repeatable")
+    camp.add_argument("--keep-errors", action="store_true",
+                      help="keep crashed trials as recorded (default: re-run them)")
     _add_backend_options(camp, workers=1)
     camp.set_defaults(func=_cmd_campaign)
 
     rep = sub.add_parser("report", help="write report.md and figures from a result file")
     rep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
     rep.add_argument("--out", default="out/report", help="output directory (out/report)")
+    rep.add_argument("--campaign", metavar="ID",
+                     help="report only this campaign (id or unique prefix; see campaigns)")
     rep.set_defaults(func=_cmd_report)
+
+    lst = sub.add_parser("campaigns", help="list the campaigns of a result file")
+    lst.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    lst.set_defaults(func=_cmd_campaigns)
 
     repro = sub.add_parser("reproduce", help="run all Sec. IV campaigns at the paper's counts "
                                              "into OUT/results.sqlite, then the report")

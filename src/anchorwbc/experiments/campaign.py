@@ -141,6 +141,7 @@ def run_scenario_campaign(
     ray_address: str | None = None,
     overrides: Mapping[str, Any] | None = None,
     progress: bool = True,
+    retry_errors: bool = True,
 ) -> CampaignSummary:
     """Run (or resume) ``trials`` paired trials of ``scenario`` for ``controllers``.
 
@@ -155,6 +156,7 @@ def run_scenario_campaign(
         ray_address: Ray cluster address (``None``: local Ray).
         overrides: Scenario options replacing the defaults (part of the campaign identity).
         progress: Show a progress line on stderr.
+        retry_errors: Re-run trials recorded as crashed (False: keep them).
 
     Returns:
         The runner's :class:`CampaignSummary`.
@@ -169,7 +171,8 @@ def run_scenario_campaign(
     specs = campaign_specs(meta)
     with ResultStore(db) as store:
         return run_campaign(store, meta, specs, run_trial, workers=workers, backend=backend,
-                            ray_address=ray_address, progress=progress)
+                            ray_address=ray_address, progress=progress,
+                            retry_errors=retry_errors)
 
 
 def parse_overrides(items: Sequence[str] | None) -> dict[str, Any]:

@@ -12,10 +12,15 @@
 * Figs. 3-5 from the time series stored with the ``stand``, ``stand_push`` and ``high_com``
   trials, and a bar chart of Table II.
 
-If a scenario has several campaigns (other seeds or configurations), the one with the most
-recorded trials is reported (ties: the most recent) and the others are listed. Trials that
-crashed in the runner (``error`` not NULL) are excluded from the statistics and counted
-separately. Scenarios without a campaign are reported as "not run".
+The database is opened read-only (:func:`~anchorwbc.experiments.store.read_store`): the
+report never creates, migrates or alters anything, and works on a read-only file or
+directory. If a scenario has several campaigns (other seeds or configurations), the tables
+use the one with the most *finished* trials (ties: the most recent), so a campaign whose
+trials crashed never hides a valid one; every campaign is listed with its own counts
+(successes, falls, crashes), and ``campaign=ID`` (``anchorwbc report --campaign ID``)
+reports that campaign alone. Trials that crashed in the runner (``error`` not NULL) are
+excluded from the statistics and counted separately from falls. Scenarios without a
+campaign are reported as "not run".
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from anchorwbc.experiments.stats import mcnemar_exact, paired_counts, wilson_interval
-from anchorwbc.experiments.store import ResultStore, canonical_json, utc_now
+from anchorwbc.experiments.store import ResultStore, StoreError, canonical_json, read_store, utc_now
 
 __all__ = [
     "PAPER_TABLE_I",
@@ -41,6 +46,7 @@ __all__ = [
     "CampaignData",
     "load_campaigns",
     "primary_campaigns",
+    "select_campaign",
     "write_report",
 ]
 
@@ -120,15 +126,34 @@ def load_campaigns(store: ResultStore) -> list[CampaignData]:
             for info in store.campaigns()]
 
 
+def _rank(camp: CampaignData) -> tuple[int, str]:
+    return len(camp.finished()), str(camp.info["created_utc"])
+
+
 def primary_campaigns(campaigns: Sequence[CampaignData]) -> dict[str, CampaignData]:
-    """Per scenario, the campaign with the most recorded rows (ties: the most recent)."""
+    """Per scenario, the campaign with the most finished (not crashed) trials (ties: the
+    most recent), so that a crashed campaign is never preferred over a valid one."""
     best: dict[str, CampaignData] = {}
     for camp in campaigns:
         current = best.get(camp.scenario)
-        key = (len(camp.rows), camp.info["created_utc"])
-        if current is None or key >= (len(current.rows), current.info["created_utc"]):
+        if current is None or _rank(camp) >= _rank(current):
             best[camp.scenario] = camp
     return best
+
+
+def select_campaign(campaigns: Sequence[CampaignData], wanted: str, db: Path) -> CampaignData:
+    """The campaign whose id is ``wanted`` or starts with it (a unique prefix).
+
+    Raises:
+        StoreError: no such campaign, or an ambiguous prefix.
+    """
+    found = [c for c in campaigns if c.cid == wanted] or [
+        c for c in campaigns if c.cid.startswith(wanted)]
+    if len(found) == 1:
+        return found[0]
+    known = ", ".join(c.cid for c in campaigns) or "none"
+    what = "is ambiguous" if found else "not found"
+    raise StoreError(f"{db}: campaign {wanted!r} {what} (campaigns: {known})")
 
 
 # ============================================================================ formatting
@@ -189,8 +214,8 @@ def _scenario_rank(name: str) -> int:
 
 def _campaign_block(camp: CampaignData, is_primary: bool) -> list[str]:
     info = camp.info
-    role = "reported" if is_primary else "not reported (another campaign of this scenario " \
-                                        "has more trials)"
+    role = "reported" if is_primary else "not in the tables: another campaign of this " \
+        "scenario has more finished trials; `anchorwbc report --campaign " + camp.cid + "`"
     versions = info.get("versions_json") or {}
     machine = info.get("machine_json") or {}
     lines = [
@@ -207,10 +232,11 @@ def _campaign_block(camp: CampaignData, is_primary: bool) -> list[str]:
     for name in camp.controllers:
         fin = camp.finished(name)
         walls = [r["wall_time_s"] for r in fin]
-        rows.append((name, len(fin) + camp.crashed(name), sum(int(r["success"]) for r in fin),
+        succ = sum(int(r["success"]) for r in fin)
+        rows.append((name, len(fin) + camp.crashed(name), succ, len(fin) - succ,
                      camp.crashed(name), _num(_median(walls), ".2f")))
-    lines += _table(("controller", "recorded", "successes", "crashed", "median wall [s]"),
-                    rows)
+    lines += _table(("controller", "recorded", "successes", "falls", "crashed",
+                     "median wall [s]"), rows)
     lines += ["<details><summary>full configuration (campaign identity)</summary>", "",
               "```json", canonical_json(info["config_json"]), "```", "", "</details>", ""]
     return lines
@@ -694,11 +720,22 @@ def _figure_lines(title: str, scenario: str, path: Path | None, fig_dir: Path) -
 
 
 # ============================================================================ entry point
-def build_report(db: str | Path, out_dir: str | Path) -> str:
-    """The report's markdown text (figures are written to ``out_dir/figures``)."""
-    db = Path(db)
-    with ResultStore(db) as store:
-        campaigns = load_campaigns(store)
+def _load(db: Path, campaign: str | None) -> list[CampaignData]:
+    """The campaigns to report (all, or the one named), read-only."""
+    campaigns = read_store(db, load_campaigns)
+    return campaigns if campaign is None else [select_campaign(campaigns, campaign, db)]
+
+
+def build_report(db: str | Path, out_dir: str | Path, campaign: str | None = None) -> str:
+    """The report's markdown text (figures are written to ``out_dir/figures``).
+
+    Args:
+        campaign: Report only this campaign (id or unique id prefix).
+    """
+    return _report_text(_load(Path(db), campaign), Path(db), Path(out_dir))
+
+
+def _report_text(campaigns: Sequence[CampaignData], db: Path, out_dir: Path) -> str:
     primary = primary_campaigns(campaigns)
     lines = ["# anchorwbc — Sec. IV reproduction report", "",
              f"Generated {utc_now()} from the result database alone (no simulation). "
@@ -710,21 +747,26 @@ def build_report(db: str | Path, out_dir: str | Path) -> str:
     lines += _failure_section(primary)
     lines += _solve_time_section(primary)
     lines += _epsilon_section(primary)
-    lines += _figures_section(primary, Path(out_dir) / "figures")
+    lines += _figures_section(primary, out_dir / "figures")
     lines += _campaigns_section(campaigns, primary, db)
     return "\n".join(lines).rstrip() + "\n"
 
 
-def write_report(db: str | Path, out_dir: str | Path) -> Path:
+def write_report(db: str | Path, out_dir: str | Path, campaign: str | None = None) -> Path:
     """Write ``out_dir/report.md`` (and ``out_dir/figures/*.png``) from ``db``.
+
+    The database is read and checked (and ``campaign`` found) before anything is written.
 
     Raises:
         FileNotFoundError: ``db`` does not exist (it is never created here).
+        StoreError: ``db`` is not a result store, or ``campaign`` is not in it.
     """
-    if not Path(db).is_file():
+    db = Path(db)
+    if not db.exists():
         raise FileNotFoundError(f"result database {db} does not exist")
+    campaigns = _load(db, campaign)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "report.md"
-    path.write_text(build_report(db, out), encoding="utf-8")
+    path.write_text(_report_text(campaigns, db, out), encoding="utf-8")
     return path

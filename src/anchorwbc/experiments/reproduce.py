@@ -111,7 +111,7 @@ def remaining_trials(db: Path, plan: CampaignPlan, controllers: Sequence[str],
     if not db.is_file():
         return total
     meta = campaign_meta(plan.scenario, plan.trials, controllers, seed)
-    with ResultStore(db) as store:
+    with ResultStore(db, readonly=True) as store:
         done = store.done_keys(meta.campaign_id)
     wanted = {(c, i) for c in controllers for i in range(plan.trials)}
     return len(wanted - done)
@@ -121,7 +121,7 @@ def measured_seconds(db: Path, scenario: str) -> float | None:
     """Mean wall time of the finished trials of ``scenario`` already in ``db`` (if enough)."""
     if not db.is_file():
         return None
-    with ResultStore(db) as store:
+    with ResultStore(db, readonly=True) as store:
         walls = [r["wall_time_s"] for r in store.trials(scenario=scenario)
                  if r["error"] is None and r["wall_time_s"] is not None]
     return sum(walls) / len(walls) if len(walls) >= MIN_MEASURED_ROWS else None

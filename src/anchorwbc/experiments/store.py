@@ -77,7 +77,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, TypeVar
 
 __all__ = [
     "CAMPAIGN_COLUMNS",
@@ -94,8 +94,11 @@ __all__ = [
     "collect_versions",
     "git_revision",
     "machine_info",
+    "read_store",
     "utc_now",
 ]
+
+T = TypeVar("T")
 
 SCHEMA_VERSION = 2
 OLDEST_SCHEMA_VERSION = 1
@@ -587,6 +590,16 @@ class ResultStore:
         sql = f"SELECT * FROM trials{where} ORDER BY campaign_id, controller, trial"
         return [_decode_row(row, _TRIAL_JSON) for row in self._conn.execute(sql, params)]
 
+    def trial_counts(self) -> list[dict[str, Any]]:
+        """Per campaign and controller: ``recorded`` rows and ``crashed`` ones (no row
+        bodies are read, so this is cheap on a store with stored time series)."""
+        rows = self._conn.execute(
+            "SELECT campaign_id, controller, COUNT(*) AS recorded, "
+            "SUM(error IS NOT NULL) AS crashed FROM trials "
+            "GROUP BY campaign_id, controller ORDER BY campaign_id, controller"
+        )
+        return [dict(row) for row in rows]
+
     def success_counts(self, campaign_id: str) -> dict[str, tuple[int, int]]:
         """``{controller: (successes, recorded trials)}`` for a campaign."""
         rows = self._conn.execute(
@@ -836,3 +849,20 @@ def _warn_on_provenance_change(
             UserWarning,
             stacklevel=3,
         )
+
+
+def read_store(path: str | os.PathLike[str], read: Callable[[ResultStore], T]) -> T:
+    """``read(store)`` on a read-only view of the store at ``path``.
+
+    Nothing is created or changed. If a writer appeared while an immutable view was read
+    (see :meth:`ResultStore.snapshot_is_stale`), the read is repeated through SQLite's
+    locks. An SQLite error while reading (a damaged page) becomes a :class:`StoreError`.
+    """
+    while True:
+        with ResultStore(path, readonly=True) as store:
+            try:
+                value = read(store)
+            except sqlite3.DatabaseError as exc:
+                raise StoreError(f"{path}: {_sqlite_problem(exc)}") from None
+            if not store.snapshot_is_stale():
+                return value
