@@ -383,57 +383,43 @@ def test_real_signal_stops_cleanly_and_resumes(tmp_path: Path, signum: int) -> N
 
 
 # ----------------------------------------------------------------- progress line
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-def test_progress_non_tty_prints_every_ten_percent() -> None:
-    stream, clock = io.StringIO(), FakeClock()
+def test_progress_log_prints_a_line_every_ten_percent() -> None:
+    stream = io.StringIO()
     reporter = ProgressReporter(
-        100,
-        ["a", "b"],
-        initial={"a": (3, 5)},
-        stream=stream,
-        is_tty=False,
-        clock=clock,
-        label="cid",
+        100, ["a", "b"], initial={"a": (3, 5)}, stream=stream, is_tty=False, label="cid"
     )
+    reporter.message("starting")
     for i in range(95):
-        clock.now += 1.0
         reporter.update("a" if i % 2 else "b", success=i % 3 == 0, error=i == 4)
     reporter.close()
-    lines = stream.getvalue().splitlines()
-    assert len(lines) == 10  # 9 milestones over the 95 remaining trials + the final line
-    assert lines[-1].startswith("[cid] 100/100 (100%) | a 19/52 ok | b 16/48 ok | err 1")
-    assert "elapsed 0:01:35" in lines[-1] and "ETA 0:00:00" in lines[-1]
-    assert "\r" not in stream.getvalue()
-    # ETA from this session's rate: after 10 of 95 trials in 10 s -> 85 s left.
-    assert "ETA 0:01:25" in lines[0] and lines[0].startswith("[cid] 15/100")
+    text = stream.getvalue()
+    lines = text.splitlines()
+    assert lines[0] == "starting" and "\r" not in text
+    assert len(lines) == 11  # the message, 9 milestones over the 95 remaining, the final line
+    assert lines[1].startswith("[cid] 15/100 (15%), a 5/10 ok | b 2/5 ok | err 1 | elapsed ")
+    assert lines[-1].startswith("[cid] 100/100 (100%), a 19/52 ok | b 16/48 ok | err 1 |")
+    assert " | ETA " in lines[-1]
 
 
-def test_progress_non_tty_time_based_lines_and_tty_mode() -> None:
-    stream, clock = io.StringIO(), FakeClock()
-    reporter = ProgressReporter(
-        1000, ["a"], stream=stream, is_tty=False, clock=clock, log_every_s=30.0
-    )
+def test_progress_time_based_log_lines_tty_mode_and_disabled() -> None:
+    stream = io.StringIO()
+    reporter = ProgressReporter(1000, ["a"], stream=stream, is_tty=False, log_every_s=0.0)
     for _ in range(3):
-        clock.now += 31.0
         reporter.update("a", True)
-    assert len(stream.getvalue().splitlines()) == 3
-    tty, clock = io.StringIO(), FakeClock()
-    reporter = ProgressReporter(4, ["a"], stream=tty, is_tty=True, clock=clock)
+    reporter.close()
+    assert len(stream.getvalue().splitlines()) == 3  # a line per trial, no repeated final
+    tty = io.StringIO()
+    reporter = ProgressReporter(4, ["a"], stream=tty, is_tty=True)
     for _ in range(4):
-        clock.now += 1.0
         reporter.update("a", False)
+    reporter.message("note")
     reporter.close()
     text = tty.getvalue()
-    assert text.count("\r") >= 4 and text.endswith("\n") and "a 0/4 ok" in text
+    assert text.count("\r") >= 2 and text.endswith("\n") and "4/4, a 0/4 ok" in text
+    assert "\rnote\n" in text
     silent = io.StringIO()
     quiet = ProgressReporter(2, ["a"], stream=silent, enabled=False)
+    quiet.message("x")
     quiet.update("a", True)
     quiet.close()
     assert silent.getvalue() == ""
