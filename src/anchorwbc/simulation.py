@@ -53,6 +53,7 @@ class RunResult:
     fall_time: float | None
     qp_failures: int
     world: World | None = None
+    interrupted: bool = False  # Ctrl-C ended the run early (what ran is recorded)
 
 
 def run_closed_loop(
@@ -73,60 +74,82 @@ def run_closed_loop(
     The controller sees ``estimator(state)`` (default: the true state); the reference
     (planner) sees the true state's contact flags.  ``stop_when(world)`` ends the run early
     (e.g. a success condition); ``observer(world)`` is called after every control period
-    (video capture, viewer sync)."""
+    (video capture, viewer sync).  A ``KeyboardInterrupt`` (Ctrl-C) ends the run after the
+    last completed control period, with ``interrupted`` set.
+
+    Raises:
+        ValueError: ``seconds`` is not finite or shorter than one control period."""
     recorder = Recorder() if recorder is None else recorder
     criteria = criteria or FallCriteria()
     substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
     estimate = estimator or (lambda s: s)
     state = estimate(world.state())
     controller.reset(state.q, state.v, state.t)
-    n_steps = int(round(seconds / (substeps * world.model.opt.timestep)))
-    fell, reason, fall_time, failures = False, None, None, 0
-    for _ in range(n_steps):
-        state = world.state()
-        ref = reference(state.t, state)
-        seen = estimate(state)
-        out = controller.step(seen.q, seen.v, seen.t, ref)
-        failures += int(out.fallback)
-        _record(recorder, world, state, ref, out)
-        if on_step is not None:
-            on_step(state.t, out)
-        if not out.ok:
-            fell, reason, fall_time = True, f"controller failure: {out.status}", state.t
-            break
-        world.step(out.tau, substeps)
-        if observer is not None:
-            observer(world)
-        reason = fall_reason(world, criteria)
-        if reason is not None:
-            fell, fall_time = True, world.time
-            if stop_on_fall:
+    period = substeps * world.model.opt.timestep
+    if not np.isfinite(seconds) or seconds < period * (1.0 - 1e-9):
+        raise ValueError(f"the run's duration {seconds:g} s is shorter than one control period "
+                         f"({period:g} s)" if np.isfinite(seconds) else
+                         f"the run's duration must be finite, got {seconds}")
+    n_steps = int(round(seconds / period))
+    loop = _Loop()
+    try:
+        for _ in range(n_steps):
+            state = world.state()
+            ref = reference(state.t, state)
+            seen = estimate(state)
+            out = controller.step(seen.q, seen.v, seen.t, ref)
+            loop.failures += int(out.fallback)
+            _record(recorder, world, state, ref, out)
+            if on_step is not None:
+                on_step(state.t, out)
+            if not out.ok:
+                loop.fall(f"controller failure: {out.status}", state.t)
                 break
-        if stop_when is not None and stop_when(world):
-            break
-    return RunResult(recorder, fell, reason, fall_time, failures, world)
+            world.step(out.tau, substeps)
+            if observer is not None:
+                observer(world)
+            loop.reason = fall_reason(world, criteria)
+            if loop.reason is not None:
+                loop.fall(loop.reason, world.time)
+                if stop_on_fall:
+                    break
+            if stop_when is not None and stop_when(world):
+                break
+    except KeyboardInterrupt:  # the recorder only counts complete rows
+        loop.interrupted = True
+    return RunResult(recorder, loop.fell, loop.reason, loop.fall_time, loop.failures, world,
+                     loop.interrupted)
+
+
+class _Loop:
+    """Mutable outcome of the control loop (so that Ctrl-C keeps what happened)."""
+
+    def __init__(self) -> None:
+        self.fell, self.reason, self.fall_time = False, None, None
+        self.failures, self.interrupted = 0, False
+
+    def fall(self, reason: str, t: float) -> None:
+        self.fell, self.reason, self.fall_time = True, reason, t
 
 
 def _record(rec: Recorder, world: World, state: RobotState, ref: ControlReference,
             out: ControlOutput) -> None:
-    log = out.log
+    """One row: the world's and the reference's columns, then every key of the controller's
+    ``out.log`` as a column of its own (a key equal to one of the world's columns is
+    overridden by the world's)."""
     y1 = world.com()
     soles = {s: world.sole_pose(s) for s in SIDES}
     contacts = state.feet
-    rec.append(
-        t=state.t, y1=y1, y1_est=log.get("y1", y1), y2=log.get("x2", np.full(3, np.nan)),
-        y3=ref.p_lip, u2=log.get("u2", np.full(3, np.nan)),
-        u2_des=log.get("u2_des", np.full(3, np.nan)), V=log.get("V", np.nan),
-        H=log.get("H", np.nan), output_error=log.get("output_error", np.nan),
-        com_error=float(np.linalg.norm(y1 - ref.p_lip)), tau=out.tau,
-        push=world.push_force(state.t),
-        tau_sq=float(out.tau @ out.tau), p_null=log.get("p_null", np.nan),
-        p_int=log.get("p_int", np.nan), supply=log.get("supply", np.nan),
-        ot=log.get("ot", np.nan), solve_time_us=out.solve_time_us, qp_ok=int(not out.fallback),
-        pelvis=world.pelvis_position(),
+    rec.append(**{
+        **out.log,
+        "t": state.t, "y1": y1, "y3": ref.p_lip,
+        "com_error": float(np.linalg.norm(y1 - ref.p_lip)), "tau": out.tau,
+        "push": world.push_force(state.t), "tau_sq": float(out.tau @ out.tau),
+        "solve_time_us": out.solve_time_us, "qp_ok": int(not out.fallback),
+        "pelvis": world.pelvis_position(),
         **{f"{s}_sole": soles[s][0] for s in SIDES},
         **{f"{s}_stance": int(s in ref.stance) for s in SIDES},
         **{f"{s}_contacts": contacts[s].num_points for s in SIDES},
         **{f"{s}_normal": contacts[s].normal_force for s in SIDES},
         **{f"{s}_tilt": float(np.arccos(np.clip(soles[s][1][2, 2], -1.0, 1.0))) for s in SIDES},
-    )
+    })

@@ -19,17 +19,17 @@ from anchorwbc.experiments.store import ResultStore
 #: is at module level, so spawned workers (which import this script) get it too.
 CRASHY_CLI = textwrap.dedent(
     """
-    import os, sys
+    import dataclasses, os, sys
     from anchorwbc.experiments import scenarios
     MARKER = os.environ["CRASH_MARKER"]
     _push = scenarios.SCENARIOS["push"]
 
-    def run(controller, dist, cfg):
+    def run(tree, dist):
         if os.path.exists(MARKER):
             raise RuntimeError("injected solver blow-up")
-        return _push.run(controller, dist, cfg)
+        return _push.run(tree, dist)
 
-    scenarios.SCENARIOS["push"] = scenarios.Scenario("push", _push.draw, run)
+    scenarios.SCENARIOS["push"] = dataclasses.replace(_push, run=run)
 
     if __name__ == "__main__":
         from anchorwbc.cli import main
@@ -52,7 +52,7 @@ def test_crashed_campaign_exits_non_zero_and_is_retried(tmp_path: Path) -> None:
     marker.touch()
     crashed = _run(script, marker, db)
     assert crashed.returncode == 1, crashed.stderr
-    assert "4 of 4 trials crashed" in crashed.stderr and "Traceback" not in crashed.stderr
+    assert "4 of 4 runs crashed" in crashed.stderr and "Traceback" not in crashed.stderr
     assert all("injected solver blow-up" in r["error"] for r in trial_rows(db).values())
     kept = _run(script, marker, db, "--keep-errors")
     assert kept.returncode == 1 and "0 run now" in kept.stdout, kept.stdout

@@ -17,10 +17,12 @@ Fallback on a failed solve: see :mod:`anchorwbc.controllers.wbc`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from anchorwbc import certificates as cert
+from anchorwbc.config.types import Fraction, Negative, NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
@@ -39,13 +41,13 @@ __all__ = ["ProposedConfig", "ProposedController", "TaskWeights"]
 class ProposedConfig(WbcConfig):
     """Parameters of the proposed controller; defaults from the paper where it gives them."""
 
-    kappa: float = 5000.0  # κ of (8)
-    kd: float = 1000.0  # K_D = kd I of (8)
-    lip_gain: float = -15.0  # K = lip_gain I of (4), must be negative (Hurwitz)
-    com_input_weight: float = 1e6  # w1 of (15) [(m/s)^-2]
-    formulation: str = "reduced"  # "reduced" (3 rows of 18) or "full" (36 rows with τ0)
-    reg_tau0: float = 1e-12  # full formulation only: makes τ0 unique (numerical)
-    alpha_fraction: float = 0.5  # α = alpha_fraction × its upper bound at the first state
+    kappa: Positive = 5000.0  # κ of (8) [N/m]
+    kd: Positive = 1000.0  # K_D = kd I of (8) [N s/m]
+    lip_gain: Negative = -15.0  # K = lip_gain I of (4) [1/s], negative (Hurwitz)
+    com_input_weight: NonNegative = 1e6  # w1 of (15) [(m/s)^-2]
+    formulation: Literal["reduced", "full"] = "reduced"  # 3 rows of (18), or 36 with τ0
+    reg_tau0: NonNegative = 1e-12  # full formulation only: makes τ0 unique (numerical)
+    alpha_fraction: Fraction = 0.5  # α = alpha_fraction × its upper bound at the first state
 
     def validate(self) -> None:
         super().validate()
@@ -63,6 +65,7 @@ class ProposedController(WholeBodyController):
     """Approximate-simulation whole-body QP (15)-(21) with the interface constraint (18)."""
 
     name = "proposed"
+    config_class = ProposedConfig
     config: ProposedConfig
 
     def __init__(self, model: NominalModel, config: ProposedConfig | None = None) -> None:
@@ -90,6 +93,22 @@ class ProposedController(WholeBodyController):
         return tasks
 
     # -- run ----------------------------------------------------------------------------
+    def run_meta(self) -> dict[str, float]:
+        """α and its two bounds (Theorem 1), κ and K_D of the run."""
+        bounds = self.alpha_bounds
+        return {"alpha": self.alpha, "alpha_upper_schur": bounds.schur,
+                "alpha_upper_damping": bounds.damping, "kappa": self.config.kappa,
+                "kd": self.config.kd}
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict:
+        """α, its bounds and the certificates' figures of the run
+        (:func:`anchorwbc.certificates.run_figures`, β at the last configuration)."""
+        bounds, model = self.alpha_bounds, self.model
+        return {"alpha": self.alpha, "alpha_upper_schur": bounds.schur,
+                "alpha_upper_damping": bounds.damping,
+                **cert.run_figures(log, model.M, model.J, model.mass, self.config.kappa,
+                                   self.alpha)}
+
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
         """Start a run: x2 at the (estimated) CoM, α fixed at this configuration."""
         super().reset(q, v, t)
@@ -146,7 +165,7 @@ class ProposedController(WholeBodyController):
               + alpha * float(e.dot(self._jb_b.dot(u2)) - (kdv + cv).dot(self._jbar.dot(e)))
               + jkdv_u / kc - alpha * mass * jvu)
         return {
-            "y1": model.com.copy(), "x2": self._x2, "u2_des": self._u2_des, "u2": u2,
+            "y1_est": model.com.copy(), "y2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
             "V": vmv / (2.0 * kc) + ee + alpha * mass * jve,  # (9)
             "H": 0.5 * vmv + kc * ee,  # (10)

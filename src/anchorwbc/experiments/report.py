@@ -237,7 +237,7 @@ def _campaign_block(camp: CampaignData, is_primary: bool) -> list[str]:
                      camp.crashed(name), _num(_median(walls), ".2f")))
     lines += _table(("controller", "recorded", "successes", "falls", "crashed",
                      "median wall [s]"), rows)
-    lines += ["<details><summary>full configuration (campaign identity)</summary>", "",
+    lines += ["<details><summary>full configuration tree (campaign identity)</summary>", "",
               "```json", canonical_json(info["config_json"]), "```", "", "</details>", ""]
     return lines
 
@@ -248,8 +248,12 @@ def _config(info: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _scenario_cfg(info: Mapping[str, Any]) -> Any:
+    """The campaign's scenario options (its tree's ``scenario`` section)."""
     config = _config(info)
-    return config.get("scenario_config", config)
+    tree = config.get("tree")
+    if isinstance(tree, dict):
+        return tree.get("scenario", {})
+    return config.get("scenario_config", config)  # stores written before the tree
 
 
 # ---------------------------------------------------------------------------- Table I
@@ -548,10 +552,10 @@ def _fig3(camp: CampaignData | None, path: Path) -> Path | None:
     if series is None or camp is None:
         return None
     from anchorwbc.plots import plot_stand  # noqa: PLC0415
+    from anchorwbc.scenarios.stand import PAPER_TARGET  # noqa: PLC0415
 
-    defaults = (_config(camp.info).get("defaults") or {}).get("stand") or {}
-    target = np.asarray(defaults.get("target") or (-0.01, 0.05, 0.85), dtype=float)
-    if "output_error" not in series:
+    target = np.asarray(_scenario_cfg(camp.info).get("target") or PAPER_TARGET, dtype=float)
+    if "output_error" not in series and "y2" in series:
         series["output_error"] = np.linalg.norm(series["y1"] - series["y2"], axis=1)
     feet_mid = 0.5 * (series["right_sole"][0] + series["left_sole"][0])
     return plot_stand(series, feet_mid + target, path)
@@ -597,7 +601,7 @@ def _fig4_column(axes: Sequence[Any], name: str, series: Mapping[str, np.ndarray
     t = series["t"]
     title = "(a) Standard approach" if name == STANDARD else "(b) Our approach"
     axes[0].set_title(f"{title}: {outcome}")
-    if np.any(np.isfinite(series["V"])):
+    if "V" in series and np.any(np.isfinite(series["V"])):
         axes[0].plot(t, series["V"])
     else:
         axes[0].text(0.5, 0.5, "no storage function (9)\nfor this controller",
@@ -625,7 +629,8 @@ def _fig5(camp: CampaignData | None, path: Path) -> Path | None:
     fig, ax = plt.subplots(figsize=(9, 4), constrained_layout=True)
     t = series["t"]
     ax.plot(t, series["y1"][:, 2], label="y1 (true CoM)")
-    ax.plot(t, series["y2"][:, 2], "--", label="y2 (CoM model)")
+    if "y2" in series:
+        ax.plot(t, series["y2"][:, 2], "--", label="y2 (CoM model)")
     ax.plot(t, series["y3"][:, 2], ":", label="y3 (LIP)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("CoM height [m]")

@@ -18,15 +18,20 @@ Reference profiles:
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
-from anchorwbc.controllers import ControlReference, ProposedConfig, make_controller
+from anchorwbc.config.tree import RunConfig, strict_json
+from anchorwbc.config.types import Positive
+from anchorwbc.controllers import ControlReference, make_controller
+from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.recorder import Recorder
-from anchorwbc.robots.description import SIDES, valkyrie
+from anchorwbc.robots import robot_description
+from anchorwbc.robots.description import SIDES
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import RobotState, World, WorldConfig
 
@@ -34,26 +39,32 @@ PAPER_TARGET = (-0.01, 0.05, 0.85)
 
 
 @dataclass
-class StandConfig:
-    seconds: float = 4.0
+class StandOptions:
+    """Options of the standing scenario (section ``scenario`` of ``anchorwbc stand``)."""
+
+    seconds: Positive = 4.0  # s
     target: tuple[float, float, float] | None = PAPER_TARGET  # m, feet frame; None: hold
-    reference: str = "smooth"  # "smooth" | "step"
-    transition_s: float = 1.0
-    controller: str = "proposed"
-    world_rate: float = 1000.0  # Hz
-    controller_config: ProposedConfig | None = None  # None: the controller's defaults
-    world_config: WorldConfig | None = None  # disturbances (e.g. pushes)
+    reference: Literal["smooth", "step"] = "smooth"
+    transition_s: Positive = 1.0  # s, duration of the smooth transition
 
     def validate(self) -> None:
-        if self.seconds <= 0:
+        if not self.seconds > 0:
             raise ValueError("seconds must be positive")
         if self.reference not in ("smooth", "step"):
             raise ValueError("reference must be 'smooth' or 'step'")
-        if self.transition_s <= 0:
+        if not self.transition_s > 0:
             raise ValueError("transition_s must be positive")
-        rate = self.controller_config.control_rate if self.controller_config else 200.0
-        if self.world_rate < rate:
-            raise ValueError("the world must step at least as fast as the controller")
+
+
+def stand_tree(options: StandOptions | None = None, controller: str = "proposed",
+               controller_config=None, world: WorldConfig | None = None) -> RunConfig:
+    """A standing run's tree from Python objects (defaults elsewhere); e.g.
+    ``run_stand(stand_tree(StandOptions(seconds=2.0)))``."""
+    from anchorwbc.controllers import config_class  # noqa: PLC0415
+
+    ccfg = controller_config if controller_config is not None else config_class(controller)()
+    return RunConfig(scenario=options or StandOptions(), controllers={controller: ccfg},
+                     world=world, command="stand")
 
 
 def min_jerk(s: float) -> tuple[float, float]:
@@ -80,52 +91,52 @@ class StandReference:
 
 @dataclass
 class StandRun:
-    config: StandConfig
+    config: RunConfig
     result: RunResult
     summary: dict
     target_world: np.ndarray
     controller: object = None
 
 
-def run_stand(config: StandConfig | None = None, media=None) -> StandRun:
-    """Run the standing scenario and summarise it."""
-    config = config or StandConfig()
-    config.validate()
-    desc = valkyrie()
-    world_config = replace(config.world_config or WorldConfig(),
-                           timestep=1.0 / config.world_rate)
-    world = World(desc, world_config)
-    model = NominalModel(desc)
-    kwargs = {"config": config.controller_config} if config.controller_config else {}
-    controller = make_controller(config.controller, model, **kwargs)
+def run_stand(config: RunConfig | None = None, media=None, on_step=None) -> StandRun:
+    """Run the standing scenario of a resolved tree and summarise it (``on_step(t, out)``:
+    called every control step, e.g. a progress line).  After a Ctrl-C the summary covers
+    what ran and says ``interrupted``; ``KeyboardInterrupt`` if nothing ran."""
+    config = config or stand_tree()
+    options: StandOptions = config.scenario
+    options.validate()
+    name, ccfg = config.only_controller()
+    desc = robot_description(config.robot)
+    world = World(desc, config.world)
+    controller = make_controller(name, NominalModel(desc), ccfg)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
-    if config.target is None:
+    if options.target is None:
         target = world.com()
     else:
-        target = feet_mid + np.asarray(config.target, dtype=float)
-    reference = StandReference(world.com(), target, config.reference, config.transition_s)
+        target = feet_mid + np.asarray(options.target, dtype=float)
+    reference = StandReference(world.com(), target, options.reference, options.transition_s)
     recorder = Recorder()
     observer = media.attach(world) if media is not None else None
     try:
-        result = run_closed_loop(world, controller, reference, config.seconds, recorder,
-                                 observer=observer)
+        result = run_closed_loop(world, controller, reference, options.seconds, recorder,
+                                 observer=observer, estimator=make_estimator(config.estimator),
+                                 on_step=on_step)
     finally:
         if media is not None:
             media.close()
+    if result.interrupted and len(recorder) == 0:
+        raise KeyboardInterrupt("interrupted before the first control step")
     recorder.meta.update(_meta(controller, config))
-    summary = summarize_stand(recorder, result, target, controller)
+    summary = {**summarize_stand(recorder, result, target, controller),
+               "interrupted": result.interrupted}
     return StandRun(config, result, summary, target, controller)
 
 
-def _meta(controller, config: StandConfig) -> dict:
-    meta = {"scenario": "stand", "controller": controller.name,
-            "reference": config.reference, "control_rate": controller.config.control_rate,
-            "world_rate": config.world_rate}
-    if hasattr(controller, "alpha"):
-        meta.update(alpha=controller.alpha, alpha_upper_schur=controller.alpha_bounds.schur,
-                    alpha_upper_damping=controller.alpha_bounds.damping,
-                    kappa=controller.config.kappa, kd=controller.config.kd)
-    return meta
+def _meta(controller, config: RunConfig) -> dict:
+    return {"scenario": "stand", "controller": controller.name,
+            "reference": config.scenario.reference,
+            "control_rate": controller.config.control_rate, "world_rate": config.world.rate,
+            "config": json.dumps(config.to_dict(), allow_nan=False), **controller.run_meta()}
 
 
 def feet_flat(recorder: Recorder, max_tilt: float = 0.02, min_points: int = 4) -> bool:
@@ -147,56 +158,19 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "fall_reason": result.fall_reason,
         "duration_s": float(a["t"][-1] + controller.control_dt),
         "final_com_error_m": float(np.linalg.norm(a["y1"][-1] - target)),
-        "final_output_error_m": float(a["output_error"][-1]),
-        "v_peak": _finite(np.max(a["V"])),
-        "v_final": _finite(a["V"][-1]),
-        "v_final_over_peak": _finite(a["V"][-1] / max(np.max(a["V"]), 1e-300)),
         "pelvis_height_change_m": float(a["pelvis"][-1, 2] - a["pelvis"][0, 2]),
         "com_height_change_m": float(a["y1"][-1, 2] - a["y1"][0, 2]),
         "feet_flat": feet_flat(recorder),
         "max_foot_slip_m": slip,
         "foot_lost_contact": bool(lost),
         "min_foot_contact_points": int(min(np.min(a[f"{s}_contacts"]) for s in SIDES)),
-        "p_int_max_w": _finite_max(a["p_int"]),
-        "p_null_max_w": _finite_max(a["p_null"]),
         "qp_failures": int(result.qp_failures),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
-        "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt),
+        "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt * recorder.stride),
     }
-    if "alpha" in recorder.meta:
-        summary.update({k: float(recorder.meta[k]) for k in
-                        ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
-        summary.update(certificate_summary(controller, a))
+    summary.update(controller.summary(a))  # the controller's own figures (certificates, ...)
     return summary
-
-
-def _finite_max(x: np.ndarray) -> float | None:
-    """Largest finite entry, or None (JSON null) if there is none."""
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    return float(x.max()) if x.size else None
-
-
-def _finite(x) -> float | None:
-    """A float, or None (JSON null) where the controller logs no such quantity."""
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def certificate_summary(controller, a: dict[str, np.ndarray]) -> dict:
-    """β (λ_min P at the final configuration, and the tight β_e) and the precision ε of
-    eq. (12) estimated with ‖OT‖∞ over the executed trajectory (Remark 4)."""
-    from anchorwbc import certificates as cert  # noqa: PLC0415 - small, local use
-
-    model = controller.model
-    kappa, alpha = controller.config.kappa, controller.alpha
-    b = cert.beta(model.M, model.J, kappa, alpha, model.mass)
-    b_e = cert.beta_schur(kappa, alpha, model.mass)
-    ot_max = float(np.nanmax(a["ot"]))
-    return {"beta_min_eig_P": b, "beta_output": b_e, "ot_max": ot_max,
-            "epsilon_estimate_m": cert.precision(ot_max, alpha, kappa, b_e),
-            "epsilon_estimate_min_eig_P_m": cert.precision(ot_max, alpha, kappa, b)}
 
 
 def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
@@ -207,15 +181,8 @@ def write_outputs(run: StandRun, out: str | Path) -> dict[str, Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = {"log": run.result.recorder.save(out / "log.npz"),
              "summary": out / "summary.json", "figure": out / "stand.png"}
-    summary = {**run.summary, "config": _config_dict(run.config),
+    summary = {**run.summary, "config": run.config.to_dict(),
                "target_world_m": run.target_world.tolist()}
-    paths["summary"].write_text(json.dumps(summary, indent=2))
+    paths["summary"].write_text(json.dumps(strict_json(summary), indent=2, allow_nan=False))
     plot_stand(run.result.recorder.arrays(), run.target_world, paths["figure"])
     return paths
-
-
-def _config_dict(config: StandConfig) -> dict:
-    d = asdict(config)
-    d["target"] = None if config.target is None else list(config.target)
-    d.pop("world_config", None)
-    return d
