@@ -20,6 +20,7 @@ one row per trial and controller.
 from __future__ import annotations
 
 import contextlib
+import sqlite3
 import threading
 import uuid
 from collections.abc import Mapping
@@ -27,7 +28,7 @@ from types import TracebackType
 from typing import Any
 
 from .lifetime import current_process_identity, process_alive
-from .store import CLAIM_BUSY, CLAIM_DONE, CLAIM_TAKEN, ClaimOwner, ResultStore
+from .store import CLAIM_BUSY, CLAIM_DONE, CLAIM_TAKEN, ClaimOwner, ResultStore, StoreError
 
 __all__ = ["LEASE_S", "RENEW_EVERY_S", "TrialClaims", "claim_is_stale", "new_owner"]
 
@@ -122,7 +123,11 @@ class TrialClaims:
         return claim_is_stale(claim, now, self.owner.host)
 
     def _renew_loop(self) -> None:
-        with ResultStore(self._store.path) as store:
+        try:
+            store = ResultStore(self._store.path)
+        except (StoreError, sqlite3.Error, OSError):
+            return  # no heartbeat: our claims still hold until their leases end
+        with store:
             while not self._stop.wait(self._renew_every):
-                with contextlib.suppress(Exception):  # e.g. locked for long: next beat
+                with contextlib.suppress(sqlite3.Error):  # e.g. locked for long: next beat
                     store.renew_claims(self.owner.token, self._lease)
