@@ -137,6 +137,7 @@ def run_scenario_campaign(
     progress: bool = True,
     layers: Sequence[Layer] = (),
     tree: RunConfig | None = None,
+    retry_errors: bool = True,
 ) -> CampaignSummary:
     """Run (or resume) ``trials`` paired trials of ``scenario`` for ``controllers``.
 
@@ -153,6 +154,7 @@ def run_scenario_campaign(
         progress: Show a progress line on stderr.
         layers: Configuration layers (``--config``, ``--set``) of the campaign's tree.
         tree: An already resolved tree (then ``layers`` and ``overrides`` are ignored).
+        retry_errors: Re-run trials recorded as crashed (False: keep them).
 
     Returns:
         The runner's :class:`CampaignSummary`.
@@ -169,7 +171,8 @@ def run_scenario_campaign(
     specs = campaign_specs(meta, tree)
     with ResultStore(db) as store:
         return run_campaign(store, meta, specs, run_trial, workers=workers, backend=backend,
-                            ray_address=ray_address, progress=progress)
+                            ray_address=ray_address, progress=progress,
+                            retry_errors=retry_errors)
 
 
 def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> str:
