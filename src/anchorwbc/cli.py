@@ -41,14 +41,16 @@ def _media(args: argparse.Namespace):
 
 def _controller_config(args: argparse.Namespace):
     """The chosen controller's configuration from the command line: the shared options
-    (rate, solver, μ) for every controller, the interface options for ``proposed``; None
+    (rate, solver, μ) for every controller, the interface options for ``proposed`` and
+    ``passive``; None
     for a third-party controller (its defaults)."""
-    from anchorwbc.controllers import ProposedConfig, StandardConfig  # noqa: PLC0415
+    from anchorwbc.controllers import PassiveConfig, ProposedConfig, StandardConfig  # noqa
 
     shared = {"control_rate": args.control_rate, "solver": args.solver, "mu": args.mu}
-    if args.controller == "proposed":
-        return ProposedConfig(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
-                              formulation=args.formulation, **shared)
+    if args.controller in ("proposed", "passive"):
+        cls = PassiveConfig if args.controller == "passive" else ProposedConfig
+        return cls(kappa=args.kappa, kd=args.kd, lip_gain=args.lip_gain,
+                   formulation=args.formulation, **shared)
     if args.controller == "standard":
         return StandardConfig(**shared)
     return None

@@ -21,6 +21,8 @@ Columns (one row per control step; SI units):
 ``p_int``           (N,)     vᵀNᵀτ0 − vᵀK_D v, net internal power [W]
 ``supply``          (N,)     (J K_D v − 2κe)ᵀu2 [W], supply rate of (13)
 ``ot``              (N,)     "other terms" of Theorem 1's proof (τ_ext = 0)
+``passivity_slack`` (N,)     slack s ≥ 0 of the passivity row p_int ≤ s [W] (``passive``
+                             controller; NaN for the others and on failed solves)
 ``solve_time_us``   (N,)     QP solve time [µs]
 ``qp_ok``           (N,)     1 where the QP solved, 0 where the fallback acted
 ``pelvis``          (N, 3)   true pelvis position [m]

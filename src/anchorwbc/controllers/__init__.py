@@ -7,10 +7,12 @@ from anchorwbc.controllers.base import (
     make_controller,
     register,
 )
+from anchorwbc.controllers.passive import PassiveConfig, PassiveController
 from anchorwbc.controllers.proposed import ProposedConfig, ProposedController
 from anchorwbc.controllers.standard import StandardConfig, StandardController
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 
-__all__ = ["ControlOutput", "ControlReference", "ProposedConfig", "ProposedController",
+__all__ = ["ControlOutput", "ControlReference", "PassiveConfig", "PassiveController",
+           "ProposedConfig", "ProposedController",
            "StandardConfig", "StandardController", "TaskWeights", "WbcConfig",
            "WholeBodyController", "controller_names", "make_controller", "register"]

@@ -63,6 +63,7 @@ class ProposedController(WholeBodyController):
     """Approximate-simulation whole-body QP (15)-(21) with the interface constraint (18)."""
 
     name = "proposed"
+    config_class = ProposedConfig
     config: ProposedConfig
 
     def __init__(self, model: NominalModel, config: ProposedConfig | None = None) -> None:

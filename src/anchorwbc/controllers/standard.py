@@ -45,6 +45,7 @@ class StandardController(WholeBodyController):
     """Task-space inverse-dynamics QP tracking the LIP by a CoM-acceleration cost (22)."""
 
     name = "standard"
+    config_class = StandardConfig
     config: StandardConfig
 
     def __init__(self, model: NominalModel, config: StandardConfig | None = None) -> None:

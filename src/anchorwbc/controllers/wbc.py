@@ -105,6 +105,10 @@ class WholeBodyController:
         """Equality/inequality blocks besides dynamics, contacts and friction."""
         return []
 
+    def extra_bounds(self) -> list:
+        """Variable-bound blocks besides the torque limits and friction (e.g. a slack ≥ 0)."""
+        return []
+
     def primary_tasks(self) -> list:
         return []
 
@@ -127,7 +131,7 @@ class WholeBodyController:
                 layout,
                 [DynamicsConstraint(), *self.extra_constraints(), ContactConstraint(),
                  friction, limits],
-                [limits, friction],
+                [limits, friction, *self.extra_bounds()],
                 [*self.primary_tasks(), *self.config.weights.tasks(),
                  *self._strict_convexity(layout)],
             )

@@ -49,6 +49,7 @@ class QPContext:
     jbar_t: np.ndarray | None = None
     jbar_uv_B: np.ndarray | None = None  # J̄^T uv_B (3, 3): the reduced (18)'s u2 block
     passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)
+    kd: np.ndarray | None = None  # K_D of (8), diagonal (nv,) [N s/m, N m s/rad]: passivity row
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:

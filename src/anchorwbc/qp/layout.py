@@ -1,6 +1,7 @@
 """Decision-variable layout of the whole-body QP for one contact structure.
 
-x = [ v̇ (nv) | τ (nu) | f (3 per corner, 4 corners per stance foot) | u2 (3) | τ0 (nv) ]
+x = [ v̇ (nv) | τ (nu) | f (3 per corner, 4 corners per stance foot) | u2 (3) | τ0 (nv)
+      | s (1) ]
 
 τ is a decision variable only with ``with_tau``; otherwise it is eliminated through the
 actuated rows of the dynamics (17), τ = M_a v̇ + h_a − (Σ J_cᵀ f)_a (see
@@ -8,7 +9,10 @@ actuated rows of the dynamics (17), τ = M_a v̇ + h_a − (Σ J_cᵀ f)_a (see
 null-space torque of eq. 18) is present only in the paper's *full* formulation; the
 default *reduced* formulation removes it exactly (see
 :mod:`anchorwbc.qp.constraints.interface`).  Contact forces f_cj are world-frame forces at
-the corners of each stance sole, foot by foot in the order of ``stance``.
+the corners of each stance sole, foot by foot in the order of ``stance``.  The slack s ≥ 0
+[W] of the passivity row is present only with ``with_slack`` (the ``passive`` controller,
+:mod:`anchorwbc.qp.constraints.passivity`); without it the layout is the same as before the
+slack existed (it comes last, so no other block moves).
 """
 
 from __future__ import annotations
@@ -26,11 +30,13 @@ class VariableLayout:
     with_u2: bool = True
     with_tau0: bool = False
     with_tau: bool = True
+    with_slack: bool = False
     qdd: slice = field(init=False)
     tau: slice = field(init=False)
     f: slice = field(init=False)
     u2: slice = field(init=False)
     tau0: slice = field(init=False)
+    slack: slice = field(init=False)
     n: int = field(init=False)
 
     def __post_init__(self) -> None:
@@ -47,6 +53,7 @@ class VariableLayout:
         object.__setattr__(self, "f", take(3 * CORNERS_PER_FOOT * len(self.stance)))
         object.__setattr__(self, "u2", take(3 if self.with_u2 else 0))
         object.__setattr__(self, "tau0", take(self.nv if self.with_tau0 else 0))
+        object.__setattr__(self, "slack", take(1 if self.with_slack else 0))
         object.__setattr__(self, "n", i)
 
     def foot_forces(self, side: str) -> slice:
