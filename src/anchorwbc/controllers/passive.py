@@ -6,9 +6,10 @@ power p_int = vᵀNᵀτ0 − vᵀK_D v of the power balance (11)/(13) can be po
 Corollary 1 (Ḣ ≤ supply + vᵀτ_ext) need not hold along a run.  This controller adds the
 linear row of :mod:`anchorwbc.qp.constraints.passivity`,
 
-    (M v)ᵀ v̇ − (K_D J v)ᵀ u2 − s ≤ vᵀK_D v − vᵀ(h + D v − a),   s ≥ 0     [W]
+    (M v)ᵀ v̇ − (J K_D v)ᵀ u2 − s ≤ (1 − ζ) vᵀK_D v − vᵀ(h + D v − a),   s ≥ 0     [W]
 
-(reduced formulation; in the full one, (N v)ᵀτ0 − s ≤ vᵀK_D v), with the slack s penalised
+(reduced formulation; in the full one, (N v)ᵀτ0 − s ≤ (1 − ζ) vᵀK_D v; ζ = 1e-6 a margin
+for the solver's relative accuracy), with the slack s penalised
 by ρ s + w s² (exact penalty).  Everything else — tasks, weights, gains, the CoM model,
 the certificates logged — is the proposed controller's.  Each step logs the slack
 (``passivity_slack`` [W]); :attr:`PassiveController.relaxed_steps` counts the steps with
@@ -40,6 +41,7 @@ class PassiveConfig(ProposedConfig):
     slack_penalty: float = 1e6  # ρ of the exact penalty ρ s [1/W]
     slack_weight: float = 1.0  # w of w s² [1/W²], keeps H ≻ 0
     slack_tolerance_w: float = 1e-6  # a step is "relaxed" when s exceeds this [W]
+    damping_margin: float = 1e-6  # ζ: the row is p_int ≤ −ζ vᵀK_D v + s (see passivity.py)
 
     def validate(self) -> None:
         super().validate()
@@ -47,6 +49,8 @@ class PassiveConfig(ProposedConfig):
             raise ValueError("slack_penalty and slack_weight must be positive")
         if self.slack_tolerance_w < 0:
             raise ValueError("slack_tolerance_w must be non-negative")
+        if not 0.0 <= self.damping_margin < 1.0:
+            raise ValueError("damping_margin must be in [0, 1)")
 
 
 @register("passive")
@@ -69,7 +73,8 @@ class PassiveController(ProposedController):
                               with_tau=base.with_tau, with_slack=True)
 
     def extra_constraints(self) -> list:
-        return [*super().extra_constraints(), PassivityConstraint(full=self._full)]
+        return [*super().extra_constraints(),
+                PassivityConstraint(full=self._full, margin=self.config.damping_margin)]
 
     def extra_bounds(self) -> list:
         return [PassivityConstraint(full=self._full)]

@@ -55,7 +55,7 @@ def physics_defaults() -> dict[str, Any]:
     They are part of the campaign identity, so that changing e.g. the world rate, the gait
     or a controller gain starts a new campaign instead of silently mixing results.
     """
-    from anchorwbc.controllers import ProposedConfig, StandardConfig  # noqa: PLC0415
+    from anchorwbc.controllers import PassiveConfig, ProposedConfig, StandardConfig  # noqa
     from anchorwbc.scenarios.stand import StandConfig  # noqa: PLC0415
     from anchorwbc.scenarios.walk import WalkConfig  # noqa: PLC0415
     from anchorwbc.world import WorldConfig  # noqa: PLC0415
@@ -65,6 +65,7 @@ def physics_defaults() -> dict[str, Any]:
         "walk": asdict(WalkConfig()),
         "stand": asdict(StandConfig()),
         "controllers": {"proposed": asdict(ProposedConfig()),
+                        "passive": asdict(PassiveConfig()),
                         "standard": asdict(StandardConfig())},
     }
 

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from anchorwbc import certificates as cert
+from anchorwbc.audit import certificate_audit, run_epsilon
 from anchorwbc.recorder import max_ignoring_nan
 
 
-def run_metrics(result, controller, wall_time_s: float) -> dict:
+def run_metrics(result, controller, wall_time_s: float,
+                theorem1_assumptions: bool = False) -> dict:
     """success is set by the scenario; this fills the measured columns.
 
     ``epsilon_estimate_m`` is eq. (12) with ‖OT‖∞ the maximum of OT over this run (Remark 4)
     and the tight output bound β_e (see :mod:`anchorwbc.certificates`); None for controllers
-    without a storage function."""
+    without a storage function.  The certificate audit (:mod:`anchorwbc.audit`) is added;
+    ``theorem1_assumptions`` says whether the scenario meets Theorem 1's assumptions."""
     a = result.recorder.arrays()
     dt = controller.control_dt
     metrics = {
@@ -29,10 +31,7 @@ def run_metrics(result, controller, wall_time_s: float) -> dict:
         "simulated_s": float(a["t"][-1] + dt) if len(a["t"]) else 0.0,
         "epsilon_estimate_m": None,
     }
-    ot = max_ignoring_nan(a["ot"])
-    alpha = getattr(controller, "alpha", 0.0)
-    if ot is not None and alpha > 0:
-        kappa = controller.config.kappa
-        b_e = cert.beta_schur(kappa, alpha, controller.model.mass)
-        metrics["epsilon_estimate_m"] = cert.precision(ot, alpha, kappa, b_e)
+    metrics["epsilon_estimate_m"] = run_epsilon(controller, a)
+    metrics.update(certificate_audit(a, dt, metrics["epsilon_estimate_m"],
+                                     theorem1_assumptions))
     return metrics

@@ -1,6 +1,7 @@
 """Run every campaign of the paper's Sec. IV at the paper's counts, then write the report.
 
-``anchorwbc reproduce --out DIR`` runs, for both controllers, into ``DIR/results.sqlite``:
+``anchorwbc reproduce --out DIR`` runs, for the three controllers ``proposed``, ``passive``
+and ``standard`` (paired: trial i has the same draw for each), into ``DIR/results.sqlite``:
 
 =========== ====== ==============================================
 scenario    trials paper
@@ -30,7 +31,6 @@ from pathlib import Path
 from typing import TextIO
 
 from anchorwbc.experiments.campaign import (
-    DEFAULT_CONTROLLERS,
     campaign_meta,
     format_summary,
     run_scenario_campaign,
@@ -42,6 +42,7 @@ __all__ = [
     "DEFAULT_SEED",
     "FULL_PLAN",
     "QUICK_PLAN",
+    "REPRODUCE_CONTROLLERS",
     "SECONDS_PER_TRIAL",
     "CampaignPlan",
     "estimate_seconds",
@@ -53,7 +54,8 @@ __all__ = [
 
 DEFAULT_SEED = 2021
 DB_NAME = "results.sqlite"
-DEFAULT_N_CONTROLLERS = len(DEFAULT_CONTROLLERS)
+REPRODUCE_CONTROLLERS = ("proposed", "passive", "standard")
+DEFAULT_N_CONTROLLERS = len(REPRODUCE_CONTROLLERS)
 
 
 @dataclass(frozen=True)
@@ -171,7 +173,7 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     db = out / DB_NAME
-    controllers = DEFAULT_CONTROLLERS
+    controllers = REPRODUCE_CONTROLLERS
     plan = plan_for(quick)
     todo = [(p, remaining_trials(db, p, controllers, seed)) for p in plan]
     _print_estimate(todo, workers, db, stream)

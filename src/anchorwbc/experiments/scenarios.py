@@ -142,10 +142,13 @@ def _walk(controller: str, cfg: dict, world_config: WorldConfig | None = None,
     return result, ctrl
 
 
-def _finish(result, ctrl, t0: float, success: bool, extra: dict | None = None) -> dict:
+def _finish(result, ctrl, t0: float, success: bool, extra: dict | None = None,
+            theorem1: bool = False) -> dict:
+    """The trial's metrics; ``theorem1``: the scenario meets Theorem 1's assumptions (no
+    push, noise, model error or terrain: ``stand`` and ``high_com``)."""
     from anchorwbc.experiments.metrics import run_metrics  # noqa: PLC0415
 
-    metrics = run_metrics(result, ctrl, time.perf_counter() - t0)
+    metrics = run_metrics(result, ctrl, time.perf_counter() - t0, theorem1_assumptions=theorem1)
     metrics["success"] = bool(success)
     if not success and metrics.get("failure_reason") is None:
         metrics["failure_reason"] = "criterion not met"
@@ -193,7 +196,8 @@ def run_model_error(controller: str, dist: dict, cfg: dict) -> dict:
 def run_high_com(controller: str, dist: dict, cfg: dict) -> dict:
     t0 = time.perf_counter()
     result, ctrl = _walk(controller, cfg, com_height=dist["com_height"])
-    return _finish(result, ctrl, t0, not result.fell, {"series": _series(result)})
+    return _finish(result, ctrl, t0, not result.fell, {"series": _series(result)},
+                   theorem1=True)
 
 
 def run_stand(controller: str, dist: dict, cfg: dict) -> dict:
@@ -203,7 +207,8 @@ def run_stand(controller: str, dist: dict, cfg: dict) -> dict:
     t0 = time.perf_counter()
     run = stand(StandConfig(seconds=cfg["seconds"], controller=controller))
     ok = not run.result.fell and run.summary["final_com_error_m"] < 0.01
-    return _finish(run.result, _StandCtl(run), t0, ok, {"series": _series(run.result)})
+    return _finish(run.result, _StandCtl(run), t0, ok, {"series": _series(run.result)},
+                   theorem1=True)
 
 
 def run_stand_push(controller: str, dist: dict, cfg: dict) -> dict:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from anchorwbc.audit import run_audit, undisturbed
 from anchorwbc.controllers import ControlReference, ProposedConfig, make_controller
 from anchorwbc.model import NominalModel
 from anchorwbc.recorder import Recorder
@@ -113,7 +114,8 @@ def run_stand(config: StandConfig | None = None, media=None) -> StandRun:
         if media is not None:
             media.close()
     recorder.meta.update(_meta(controller, config))
-    summary = summarize_stand(recorder, result, target, controller)
+    summary = summarize_stand(recorder, result, target, controller,
+                              theorem1_assumptions=undisturbed(config.world_config))
     return StandRun(config, result, summary, target, controller)
 
 
@@ -136,8 +138,9 @@ def feet_flat(recorder: Recorder, max_tilt: float = 0.02, min_points: int = 4) -
 
 
 def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
-                    controller) -> dict:
-    """Figures of merit of a standing run (SI units)."""
+                    controller, theorem1_assumptions: bool = True) -> dict:
+    """Figures of merit of a standing run (SI units), with the certificate audit of
+    :mod:`anchorwbc.audit`."""
     a = recorder.arrays()
     slip = max(float(np.max(np.linalg.norm(a[f"{s}_sole"][:, :2] - a[f"{s}_sole"][0, :2],
                                            axis=1))) for s in SIDES)
@@ -168,6 +171,7 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         summary.update({k: float(recorder.meta[k]) for k in
                         ("alpha", "alpha_upper_schur", "alpha_upper_damping")})
         summary.update(certificate_summary(controller, a))
+    summary.update(run_audit(controller, a, theorem1_assumptions))
     return summary
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from anchorwbc.audit import run_audit
 from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.controllers.wbc import WbcConfig
 from anchorwbc.model import NominalModel
@@ -254,12 +255,16 @@ def run_walk(config: WalkConfig | None = None, media=None) -> WalkRun:
         if media is not None:
             media.close()
     recorder.meta.update(scenario="walk", controller=controller.name)
-    summary = summarize_walk(recorder, result, plan, gait, controller.control_dt)
+    summary = summarize_walk(recorder, result, plan, gait, controller.control_dt,
+                             controller=controller)
     return WalkRun(config, plan, lip, result, summary)
 
 
 def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
-                   gait: GaitSchedule, dt: float) -> dict:
+                   gait: GaitSchedule, dt: float, controller=None,
+                   theorem1_assumptions: bool = True) -> dict:
+    """Figures of merit of a walk; with ``controller``, also the certificate audit of
+    :mod:`anchorwbc.audit` (Theorem 1 counted when ``theorem1_assumptions``)."""
     a = recorder.arrays()
     t = a["t"]
     t_last = float(t[-1])
@@ -278,7 +283,7 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         for i in change:  # the step of the switch and the one after it
             switch[max(i - 1, 0):i + 2] = True
     switch_jump = float(np.max(jumps[switch])) if np.any(switch) else 0.0
-    return {
+    summary = {
         "fell": bool(result.fell),
         "fall_reason": result.fall_reason,
         "fall_time_s": result.fall_time,
@@ -296,6 +301,9 @@ def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
     }
+    if controller is not None:
+        summary.update(run_audit(controller, a, theorem1_assumptions))
+    return summary
 
 
 def write_outputs(run: WalkRun, out) -> dict:

@@ -14,7 +14,8 @@ u_V = τ_g − 2κ Jᵀe − K_D (v − Jᵀu2), so
 Ḣ ≤ (J K_D v − 2κ e)ᵀu2 + vᵀτ_ext, therefore holds if and only if p_int ≤ 0; the paper's
 QP (15)-(21) leaves τ0 free and does not enforce it.  This block adds
 
-    p_int = vᵀ(u1 − u_V) − vᵀK_D v ≤ s,   s ≥ 0  (slack, penalised; see below).
+    p_int = vᵀ(u1 − u_V) − vᵀK_D v ≤ s,   s ≥ 0  (slack, penalised; see below; with a
+                                                  relative margin, see "Margin").
 
 *Reduced* form (default: τ eliminated, 3-row (18), no τ0).  The whole-body input of (7)/(18)
 is u1 = Sᵀτ + Σ J_cjᵀ f_cj = M v̇ + h + D v by the dynamics (17) (h = C v + τ_g, D v the
@@ -30,6 +31,15 @@ is linear in (v̇, u2, s):
 
 Both describe the same set of (v̇, τ, f, u2) once (17) and (18) hold (the tests solve both
 on recorded states).  The joint friction only helps: the true Ḣ has an extra −vᵀD v.
+
+Margin.  The right-hand sides use (1 − ζ) vᵀK_D v, i.e. the row is p_int ≤ −ζ vᵀK_D v + s.
+The solvers meet an active row to ~1e-11 of its terms (vᵀM v̇ reaches 1e4-1e5 W after a
+push), so with ζ = 0 the logged p_int of an active row lands anywhere in ±1e-6 W; the
+default ζ = 1e-6 (:class:`~anchorwbc.controllers.passive.PassiveConfig`) keeps it ≤ 0.
+The margin vanishes like ‖v‖² at rest, where the row's coefficients vanish like ‖v‖, so it
+never makes the row infeasible.  (A margin ζ ≥ α/α_damping(q), α and its damping bound of
+Theorem 1, would also keep the proof's V̇ ≤ −2ακV + OT with the null-space power included;
+not used here.)
 
 Feasibility.  At v = 0 the row is −s ≤ 0.  Otherwise its u2 coefficient is −J K_D v
 (= −k_d ẏ1 for K_D = k_d I), so while the CoM moves u2 can always be tilted to satisfy it;
@@ -51,13 +61,14 @@ from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 
 
-def passivity_row(ctx: QPContext, full: bool = False) -> tuple[np.ndarray, float]:
+def passivity_row(ctx: QPContext, full: bool = False,
+                  margin: float = 0.0) -> tuple[np.ndarray, float]:
     """(c, hi) of the row cᵀx ≤ hi [W] for the layout's decision vector x (see the module
-    docstring), including the slack's −1 when the layout has one."""
+    docstring; ``margin`` is ζ), including the slack's −1 when the layout has one."""
     lay, model = ctx.layout, ctx.model
     v = model.v
     c = np.zeros(lay.n)
-    kdv_v = float(v.dot(ctx.kd * v))  # vᵀK_D v [W]
+    kdv_v = (1.0 - margin) * float(v.dot(ctx.kd * v))  # (1 − ζ) vᵀK_D v [W]
     if full:
         c[lay.tau0] = v - ctx.jbar_t.T.dot(model.J.dot(v))  # N v
         hi = kdv_v
@@ -75,6 +86,7 @@ class PassivityConstraint:
     """The row p_int − s ≤ 0 and the slack's bound s ≥ 0 (module docstring)."""
 
     full: bool = False
+    margin: float = 0.0  # ζ: the row is p_int ≤ −ζ vᵀK_D v + s
     name: str = "passivity (p_int <= 0)"
     equality: bool = False
 
@@ -83,7 +95,7 @@ class PassivityConstraint:
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = False) -> None:
-        c, rhs = passivity_row(ctx, self.full)
+        c, rhs = passivity_row(ctx, self.full, self.margin)
         rows[0] = c
         lo[0] = -np.inf
         hi[0] = rhs
