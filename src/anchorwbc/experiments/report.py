@@ -9,6 +9,9 @@
   intervals, the paired counts the paper quotes and the exact McNemar test), Table III
   (∫τᵀτ dt for the CoM heights), each beside the paper's numbers;
 * failure reasons, QP solve times and the precision estimates ε (eq. 12);
+* with the ``passive`` controller: the three-controller comparison (McNemar passive vs
+  proposed and vs standard) and the certificate audit
+  (:mod:`anchorwbc.experiments.report_passivity`);
 * Figs. 3-5 from the time series stored with the ``stand``, ``stand_push`` and ``high_com``
   trials, and a bar chart of Table II.
 
@@ -710,6 +713,9 @@ def build_report(db: str | Path, out_dir: str | Path) -> str:
     lines += _failure_section(primary)
     lines += _solve_time_section(primary)
     lines += _epsilon_section(primary)
+    from anchorwbc.experiments.report_passivity import passivity_sections  # noqa: PLC0415
+
+    lines += passivity_sections(primary)  # three controllers, certificate audit
     lines += _figures_section(primary, Path(out_dir) / "figures")
     lines += _campaigns_section(campaigns, primary, db)
     return "\n".join(lines).rstrip() + "\n"
