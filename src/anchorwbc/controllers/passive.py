@@ -10,7 +10,8 @@ linear row of :mod:`anchorwbc.qp.constraints.passivity`,
 
 (reduced formulation; in the full one, (N v)ᵀτ0 − s ≤ (1 − ζ) vᵀK_D v; ζ = 1e-6 a margin
 for the solver's relative accuracy), with the slack s penalised
-by ρ s + w s² (exact penalty).  Everything else — tasks, weights, gains, the CoM model,
+by ρ s + w s² (exact penalty; the QP variable is z = ρ s, see
+:class:`~anchorwbc.qp.tasks.SlackPenalty`).  Everything else — tasks, weights, gains, the CoM model,
 the certificates logged — is the proposed controller's.  Each step logs the slack
 (``passivity_slack`` [W]); :attr:`PassiveController.relaxed_steps` counts the steps with
 s > ``slack_tolerance_w``.
@@ -39,7 +40,7 @@ class PassiveConfig(ProposedConfig):
     """The proposed controller's parameters plus the passivity slack's."""
 
     slack_penalty: float = 1e6  # ρ of the exact penalty ρ s [1/W]
-    slack_weight: float = 1.0  # w of w s² [1/W²], keeps H ≻ 0
+    slack_weight: float = 1e8  # w of w s² [1/W²] (w/ρ² = 1e-4 on the scaled variable ρ s)
     slack_tolerance_w: float = 1e-6  # a step is "relaxed" when s exceeds this [W]
     damping_margin: float = 1e-6  # ζ: the row is p_int ≤ −ζ vᵀK_D v + s (see passivity.py)
 
@@ -74,14 +75,21 @@ class PassiveController(ProposedController):
 
     def extra_constraints(self) -> list:
         return [*super().extra_constraints(),
-                PassivityConstraint(full=self._full, margin=self.config.damping_margin)]
+                PassivityConstraint(full=self._full, margin=self.config.damping_margin,
+                                    slack_scale=self.slack_scale)]
 
     def extra_bounds(self) -> list:
         return [PassivityConstraint(full=self._full)]
 
     def primary_tasks(self) -> list:
         return [*super().primary_tasks(),
-                SlackPenalty(self.config.slack_penalty, self.config.slack_weight)]
+                SlackPenalty.of(self.config.slack_penalty, self.config.slack_weight,
+                                self.slack_scale)]
+
+    @property
+    def slack_scale(self) -> float:
+        """W per unit of the slack variable: the variable is z = ρ s (SlackPenalty)."""
+        return 1.0 / self.config.slack_penalty
 
     # -- run ----------------------------------------------------------------------------
     def reset(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
@@ -96,7 +104,7 @@ class PassiveController(ProposedController):
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         log = super().finish(ctx, x, result)
-        slack = float(x[ctx.layout.slack][0]) if result.ok else np.nan
+        slack = float(x[ctx.layout.slack][0]) * self.slack_scale if result.ok else np.nan
         if slack > self.config.slack_tolerance_w:
             self.relaxed_steps += 1
         if np.isfinite(slack):

@@ -48,7 +48,8 @@ unilaterality, the contact-blending load bounds) and the torque limits (21) must
 When those bind — large velocities right after a push or an impact, a foot being unloaded
 — the row may be infeasible; then s > 0 is the smallest violation the QP can reach.  The
 slack is never dropped: it is penalised by ρ s + w s² (:class:`~anchorwbc.qp.tasks.SlackPenalty`,
-an exact penalty: s = 0 whenever the row's multiplier is below ρ), logged and counted.
+an exact penalty: s = 0 whenever the row's multiplier is below ρ; the variable is the scaled
+z = ρ s, so that its bound's multiplier stays ≤ 1), logged and counted.
 """
 
 from __future__ import annotations
@@ -61,10 +62,11 @@ from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 
 
-def passivity_row(ctx: QPContext, full: bool = False,
-                  margin: float = 0.0) -> tuple[np.ndarray, float]:
+def passivity_row(ctx: QPContext, full: bool = False, margin: float = 0.0,
+                  slack_scale: float = 1.0) -> tuple[np.ndarray, float]:
     """(c, hi) of the row cᵀx ≤ hi [W] for the layout's decision vector x (see the module
-    docstring; ``margin`` is ζ), including the slack's −1 when the layout has one."""
+    docstring; ``margin`` is ζ), including the slack's −``slack_scale`` when the layout has
+    one (the variable is z = s / slack_scale, see :class:`~anchorwbc.qp.tasks.SlackPenalty`)."""
     lay, model = ctx.layout, ctx.model
     v = model.v
     c = np.zeros(lay.n)
@@ -77,16 +79,17 @@ def passivity_row(ctx: QPContext, full: bool = False,
         c[lay.u2] = -ctx.uv_B.T.dot(v)
         hi = kdv_v - float(v.dot(ctx.passive - ctx.uv_a))
     if lay.slack.stop > lay.slack.start:
-        c[lay.slack] = -1.0
+        c[lay.slack] = -slack_scale  # s = slack_scale · z
     return c, hi
 
 
 @dataclass
 class PassivityConstraint:
-    """The row p_int − s ≤ 0 and the slack's bound s ≥ 0 (module docstring)."""
+    """The row p_int − s ≤ −ζ vᵀK_D v and the slack's bound s ≥ 0 (module docstring)."""
 
     full: bool = False
     margin: float = 0.0  # ζ: the row is p_int ≤ −ζ vᵀK_D v + s
+    slack_scale: float = 1.0  # W per unit of the slack variable z (s = slack_scale · z)
     name: str = "passivity (p_int <= 0)"
     equality: bool = False
 
@@ -95,7 +98,7 @@ class PassivityConstraint:
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = False) -> None:
-        c, rhs = passivity_row(ctx, self.full, self.margin)
+        c, rhs = passivity_row(ctx, self.full, self.margin, self.slack_scale)
         rows[0] = c
         lo[0] = -np.inf
         hi[0] = rhs
