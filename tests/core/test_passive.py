@@ -130,7 +130,7 @@ class _Infeasible(PassiveController):
     def extra_constraints(self) -> list:
         return [InterfaceConstraint(full=self._full),
                 _LoweredRow(full=self._full, margin=self.config.damping_margin,
-                            offset=self.offset)]
+                            slack_scale=self.slack_scale, offset=self.offset)]
 
 
 def _rest(desc):

@@ -26,7 +26,7 @@ def test_every_scenario_runs_with_three_controllers(tmp_path: Path, scenario: st
     with ResultStore(db) as store:
         rows = {r["controller"]: r for r in store.trials(scenario=scenario)}
     assert set(rows) == set(THREE)
-    assert len({r["disturbance_json"] and str(r["disturbance_json"]) for r in rows.values()}) == 1
+    assert len({str(r["disturbance_json"]) for r in rows.values()}) == 1  # paired
     for name in ("proposed", "passive"):
         assert rows[name]["p_int_max_w"] is not None
         assert rows[name]["passivity_relaxed_steps"] == 0
