@@ -11,11 +11,13 @@ from anchorwbc.controllers.base import (
     make_controller,
     register,
 )
+from anchorwbc.controllers.passive import PassiveConfig, PassiveController
 from anchorwbc.controllers.proposed import ProposedConfig, ProposedController
 from anchorwbc.controllers.standard import StandardConfig, StandardController
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 
 __all__ = ["BaseController", "ControlOutput", "ControlReference", "Controller",
-           "ControllerConfig", "ProposedConfig", "ProposedController", "StandardConfig",
-           "StandardController", "TaskWeights", "WbcConfig", "WholeBodyController",
-           "config_class", "controller_names", "make_controller", "register"]
+           "ControllerConfig", "PassiveConfig", "PassiveController", "ProposedConfig",
+           "ProposedController", "StandardConfig", "StandardController", "TaskWeights",
+           "WbcConfig", "WholeBodyController", "config_class", "controller_names",
+           "make_controller", "register"]

@@ -4,22 +4,28 @@ from __future__ import annotations
 
 import numpy as np
 
+from anchorwbc.audit import certificate_audit
 from anchorwbc.controllers import Controller
 from anchorwbc.recorder import max_ignoring_nan
 from anchorwbc.simulation import RunResult
 
 
-def run_metrics(result: RunResult, controller: Controller, wall_time_s: float) -> dict:
+def run_metrics(result: RunResult, controller: Controller, wall_time_s: float,
+                theorem1: bool = False) -> dict:
     """success is set by the scenario; this fills the measured columns.
 
     ``max_output_error_m`` and ``epsilon_estimate_m`` come from the controller's own
     summary of the run (for the proposed controller: eq. (12) with ‖OT‖∞ the maximum of OT
     over this run, Remark 4, and the tight output bound β_e, see
-    :func:`anchorwbc.certificates.run_figures`); None for controllers without them."""
+    :func:`anchorwbc.certificates.run_figures`); None for controllers without them.  The
+    certificate audit (:mod:`anchorwbc.audit`) is added; ``theorem1``: the trial meets
+    Theorem 1's assumptions."""
     a = result.recorder.arrays()
     dt = controller.control_dt
     own = controller.summary(a)
-    return {
+    audit = certificate_audit(a, dt * result.recorder.stride, own.get("epsilon_estimate_m"),
+                              theorem1)
+    return {**audit,
         "failure_reason": result.fall_reason,
         "fall_time_s": result.fall_time,
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt * result.recorder.stride),

@@ -1,6 +1,7 @@
 """Run every campaign of the paper's Sec. IV at the paper's counts, then write the report.
 
-``anchorwbc reproduce --out DIR`` runs, for both controllers, into ``DIR/results.sqlite``:
+``anchorwbc reproduce --out DIR`` runs, for the three controllers ``proposed``, ``passive``
+and ``standard`` (paired: trial i has the same draw for each), into ``DIR/results.sqlite``:
 
 =========== ====== ==============================================
 scenario    trials paper
@@ -31,7 +32,6 @@ from typing import TextIO
 
 from anchorwbc.config import Layer, RunConfig
 from anchorwbc.experiments.campaign import (
-    DEFAULT_CONTROLLERS,
     campaign_meta,
     campaign_tree,
     format_summary,
@@ -44,6 +44,7 @@ __all__ = [
     "DEFAULT_SEED",
     "FULL_PLAN",
     "QUICK_PLAN",
+    "REPRODUCE_CONTROLLERS",
     "SECONDS_PER_TRIAL",
     "CampaignPlan",
     "estimate_seconds",
@@ -55,7 +56,8 @@ __all__ = [
 
 DEFAULT_SEED = 2021
 DB_NAME = "results.sqlite"
-DEFAULT_N_CONTROLLERS = len(DEFAULT_CONTROLLERS)
+REPRODUCE_CONTROLLERS = ("proposed", "passive", "standard")
+DEFAULT_N_CONTROLLERS = len(REPRODUCE_CONTROLLERS)
 
 
 @dataclass(frozen=True)
@@ -177,7 +179,7 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
 
     stream = stream if stream is not None else sys.stderr
-    controllers = DEFAULT_CONTROLLERS
+    controllers = REPRODUCE_CONTROLLERS
     plan = plan_for(quick)
     trees = {p.scenario: campaign_tree(p.scenario, controllers, layers) for p in plan}
     out = Path(out)

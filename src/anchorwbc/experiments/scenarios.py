@@ -197,7 +197,8 @@ def bricks_to_terrain(bricks: list[dict]) -> tuple[TerrainBox, ...]:
 
 # --------------------------------------------------------------------------- runs
 def _walk(config: RunConfig, stop_when=None) -> tuple[Any, Any]:
-    """A walking trial of a one-controller tree for ``config.scenario.seconds``."""
+    """A walking trial of a one-controller tree for ``config.scenario.seconds``; the
+    controller is returned with the trial's tree as ``(result, (controller, tree))``."""
     from anchorwbc.scenarios.walk import WalkOptions, build_walk  # noqa: PLC0415
     from anchorwbc.simulation import run_closed_loop  # noqa: PLC0415
 
@@ -206,7 +207,7 @@ def _walk(config: RunConfig, stop_when=None) -> tuple[Any, Any]:
     world, ctrl, plan, lip, schedule, reference = build_walk(walk)
     result = run_closed_loop(world, ctrl, reference, seconds,
                              estimator=make_estimator(config.estimator), stop_when=stop_when)
-    return result, ctrl
+    return result, (ctrl, config)
 
 
 def _with_world(config: RunConfig, **changes: Any) -> RunConfig:
@@ -214,10 +215,15 @@ def _with_world(config: RunConfig, **changes: Any) -> RunConfig:
     return replace(config, world=replace(config.world, **changes))
 
 
-def _finish(result, ctrl, t0: float, success: bool, extra: dict | None = None) -> dict:
+def _finish(result, trial: tuple[Any, RunConfig], t0: float, success: bool,
+            extra: dict | None = None) -> dict:
+    """The trial's metrics; ``trial`` = (controller, the trial's tree, disturbance included:
+    it says whether Theorem 1's assumptions hold)."""
+    from anchorwbc.audit import theorem1_assumptions  # noqa: PLC0415
     from anchorwbc.experiments.metrics import run_metrics  # noqa: PLC0415
 
-    metrics = run_metrics(result, ctrl, time.perf_counter() - t0)
+    ctrl, tree = trial
+    metrics = run_metrics(result, ctrl, time.perf_counter() - t0, theorem1_assumptions(tree))
     metrics["success"] = bool(success)
     if not success and metrics.get("failure_reason") is None:
         metrics["failure_reason"] = "criterion not met"
@@ -230,16 +236,16 @@ def run_noise(config: RunConfig, dist: dict) -> dict:
     est = EstimatorConfig("noisy", dist["sigma_p_mm"] * 1e-3,
                           float(np.radians(dist["sigma_r_deg"])), dist["sigma_v_mm_s"] * 1e-3,
                           seed=dist["noise_seed"])
-    result, ctrl = _walk(replace(config, estimator=est))
-    return _finish(result, ctrl, t0, not result.fell)
+    result, trial = _walk(replace(config, estimator=est))
+    return _finish(result, trial, t0, not result.fell)
 
 
 def run_push(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     push = Push((0.0, dist["direction_y"] * dist["magnitude_n"], 0.0), dist["t"],
                 dist["duration_s"], dist["body"])
-    result, ctrl = _walk(_with_world(config, pushes=(*config.world.pushes, push)))
-    return _finish(result, ctrl, t0, not result.fell)
+    result, trial = _walk(_with_world(config, pushes=(*config.world.pushes, push)))
+    return _finish(result, trial, t0, not result.fell)
 
 
 def run_terrain(config: RunConfig, dist: dict) -> dict:
@@ -250,24 +256,24 @@ def run_terrain(config: RunConfig, dist: dict) -> dict:
     def past_bricks(world) -> bool:
         return all(world.sole_pose(s)[0][0] > x_last + 0.05 for s in SIDES)
 
-    result, ctrl = _walk(_with_world(config, terrain=(*config.world.terrain, *terrain)),
+    result, trial = _walk(_with_world(config, terrain=(*config.world.terrain, *terrain)),
                          stop_when=past_bricks)
     passed = not result.fell and past_bricks(result.world)
-    return _finish(result, ctrl, t0, passed, {"x_last_brick_m": x_last})
+    return _finish(result, trial, t0, passed, {"x_last_brick_m": x_last})
 
 
 def run_model_error(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     masses = {**config.world.link_masses, **dict(sorted(dist["link_masses"].items()))}
-    result, ctrl = _walk(_with_world(config, link_masses=masses))
-    return _finish(result, ctrl, t0, not result.fell)
+    result, trial = _walk(_with_world(config, link_masses=masses))
+    return _finish(result, trial, t0, not result.fell)
 
 
 def run_high_com(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
-    result, ctrl = _walk(replace(config, gait=replace(config.gait,
+    result, trial = _walk(replace(config, gait=replace(config.gait,
                                                       com_height=dist["com_height"])))
-    return _finish(result, ctrl, t0, not result.fell, {"series": _series(result)})
+    return _finish(result, trial, t0, not result.fell, {"series": _series(result)})
 
 
 def run_stand(config: RunConfig, dist: dict) -> dict:
@@ -276,7 +282,7 @@ def run_stand(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     run = stand(config)
     ok = not run.result.fell and run.summary["final_com_error_m"] < 0.01
-    return _finish(run.result, run.controller, t0, ok, {"series": _series(run.result)})
+    return _finish(run.result, (run.controller, config), t0, ok, {"series": _series(run.result)})
 
 
 def run_stand_push(config: RunConfig, dist: dict) -> dict:
@@ -289,7 +295,7 @@ def run_stand_push(config: RunConfig, dist: dict) -> dict:
     tree = replace(_with_world(config, pushes=(*config.world.pushes, push)),
                    scenario=StandOptions(seconds=opts.seconds, target=None))
     run = stand(tree)
-    return _finish(run.result, run.controller, t0, not run.result.fell,
+    return _finish(run.result, (run.controller, tree), t0, not run.result.fell,
                    {"series": _series(run.result)})
 
 

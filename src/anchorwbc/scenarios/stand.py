@@ -24,6 +24,7 @@ from typing import Literal
 
 import numpy as np
 
+from anchorwbc.audit import certificate_audit, theorem1_assumptions
 from anchorwbc.config.tree import RunConfig, strict_json
 from anchorwbc.config.types import Positive
 from anchorwbc.controllers import ControlReference, make_controller
@@ -127,7 +128,8 @@ def run_stand(config: RunConfig | None = None, media=None, on_step=None) -> Stan
     if result.interrupted and len(recorder) == 0:
         raise KeyboardInterrupt("interrupted before the first control step")
     recorder.meta.update(_meta(controller, config))
-    summary = {**summarize_stand(recorder, result, target, controller),
+    summary = {**summarize_stand(recorder, result, target, controller,
+                                 theorem1_assumptions(config)),
                "interrupted": result.interrupted}
     return StandRun(config, result, summary, target, controller)
 
@@ -147,8 +149,10 @@ def feet_flat(recorder: Recorder, max_tilt: float = 0.02, min_points: int = 4) -
 
 
 def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
-                    controller) -> dict:
-    """Figures of merit of a standing run (SI units)."""
+                    controller, theorem1: bool = True) -> dict:
+    """Figures of merit of a standing run (SI units): the world's, the controller's own
+    (its ``summary``) and the certificate audit (:mod:`anchorwbc.audit`; Theorem 1 counted
+    when ``theorem1``, its assumptions, holds)."""
     a = recorder.arrays()
     slip = max(float(np.max(np.linalg.norm(a[f"{s}_sole"][:, :2] - a[f"{s}_sole"][0, :2],
                                            axis=1))) for s in SIDES)
@@ -169,7 +173,10 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
         "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt * recorder.stride),
     }
-    summary.update(controller.summary(a))  # the controller's own figures (certificates, ...)
+    own = controller.summary(a)  # the controller's own figures (certificates, ...)
+    summary.update(own)
+    summary.update(certificate_audit(a, controller.control_dt * recorder.stride,
+                                     own.get("epsilon_estimate_m"), theorem1))
     return summary
 
 

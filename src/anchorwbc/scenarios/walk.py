@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from anchorwbc.audit import certificate_audit, theorem1_assumptions
 from anchorwbc.config.tree import RunConfig, strict_json
 from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.controllers import ControlReference, make_controller
@@ -342,8 +343,18 @@ def run_walk(config: RunConfig | None = None, media=None, on_step=None) -> WalkR
     recorder.meta.update(scenario="walk", controller=controller.name,
                          config=json.dumps(config.to_dict(), allow_nan=False))
     summary = {**summarize_walk(recorder, result, plan, gait, controller.control_dt),
-               **controller.summary(recorder.arrays()), "interrupted": result.interrupted}
+               **controller_figures(controller, recorder, theorem1_assumptions(config)),
+               "interrupted": result.interrupted}
     return WalkRun(config, plan, lip, result, summary)
+
+
+def controller_figures(controller: Controller, recorder: Recorder, theorem1: bool) -> dict:
+    """The controller's own figures of a run (its ``summary``) and the certificate audit of
+    :mod:`anchorwbc.audit` (Theorem 1 counted when ``theorem1``, its assumptions, holds)."""
+    a = recorder.arrays()
+    own = controller.summary(a)
+    return {**own, **certificate_audit(a, controller.control_dt * recorder.stride,
+                                       own.get("epsilon_estimate_m"), theorem1)}
 
 
 def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
