@@ -24,7 +24,7 @@ import numpy as np
 
 from anchorwbc.controllers import ControlReference, StandardConfig, make_controller
 from anchorwbc.model import NominalModel
-from anchorwbc.robots.description import valkyrie
+from anchorwbc.robots import load_robot
 from anchorwbc.simulation import run_closed_loop
 from anchorwbc.world import World
 
@@ -36,7 +36,7 @@ KV_GRID = (10.0, 15.0, 20.0, 25.0, 30.0)
 
 def step_response(controller_name: str, **config) -> dict[int, tuple[float, float]]:
     """{axis: (rise time 10-90 % [s], overshoot [fraction])} for the stepped axes."""
-    desc = valkyrie()
+    desc = load_robot("valkyrie")
     world = World(desc)
     ccfg = StandardConfig(**config) if config else None
     ctrl = make_controller(controller_name, NominalModel(desc), ccfg)

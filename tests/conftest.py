@@ -1,4 +1,4 @@
-"""Shared fixtures: one robot description and nominal model per test session."""
+"""Shared fixtures: Valkyrie's description and robot, a fresh nominal model per test."""
 
 from __future__ import annotations
 
@@ -7,17 +7,25 @@ import numpy as np
 import pytest
 
 from anchorwbc.model import NominalModel
+from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import valkyrie
 
 
 @pytest.fixture(scope="session")
 def desc():
+    """Valkyrie's figures table (:class:`~anchorwbc.robots.RobotDescription`)."""
     return valkyrie()
 
 
+@pytest.fixture(scope="session")
+def robot():
+    """The built-in Valkyrie :class:`~anchorwbc.robots.Robot`."""
+    return load_robot("valkyrie")
+
+
 @pytest.fixture()
-def model(desc):
-    return NominalModel(desc)
+def model(robot):
+    return NominalModel(robot)
 
 
 def random_state(model: NominalModel, rng: np.random.Generator, scale: float = 0.3):

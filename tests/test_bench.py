@@ -97,11 +97,11 @@ def test_pinocchio_model_matches_ours(model):
 
 
 @needs_tsid
-def test_tsid_standing_solution_satisfies_dynamics(desc, model):
+def test_tsid_standing_solution_satisfies_dynamics(robot, model):
     from anchorwbc.controllers import ControlReference, make_controller
     from anchorwbc.model import NominalModel
 
-    peer = tsid_peer.TsidStandardPeer(NominalModel(desc))
+    peer = tsid_peer.TsidStandardPeer(NominalModel(robot))
     q, v = model.q_nominal.copy(), np.zeros(model.nv)
     model.update(q, v)
     ref = ControlReference(p_lip=model.com + np.array([0.01, 0.02, -0.01]), v_lip=np.zeros(3),
@@ -113,7 +113,7 @@ def test_tsid_standing_solution_satisfies_dynamics(desc, model):
     assert tsid_peer.nominal_dynamics_residual(model, q, v, out) < 1e-9
     # the same standing QP as our standard controller (without the τ regularisation, which
     # TSID's Python API cannot represent): the torques agree closely
-    ours = make_controller("standard", NominalModel(desc))
+    ours = make_controller("standard", NominalModel(robot))
     ours.config = replace(ours.config, weights=replace(ours.config.weights, reg_tau=0.0))
     ours.reset(q, v, 0.0)
     tau = ours.step(q, v, 0.0, ref).tau

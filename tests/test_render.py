@@ -22,7 +22,7 @@ from anchorwbc.render import (
     ensure_gl_backend,
     open_viewer,
 )
-from anchorwbc.robots.description import valkyrie
+from anchorwbc.robots import load_robot
 from anchorwbc.world import World
 
 FPS = 30
@@ -31,7 +31,7 @@ WIDTH, HEIGHT = 640, 360
 
 @pytest.fixture()
 def world() -> World:
-    return World(valkyrie())
+    return World(load_robot("valkyrie"))
 
 
 def test_backend_is_available() -> None:

@@ -126,7 +126,7 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
     controller.reset(state.q, state.v, state.t)
     keys = (*PHASES, "world_step_us", "state_us", "reference_us", "loop_us")
     buf = {k: np.full(n_meas, np.nan) for k in keys}
-    criteria = FallCriteria()
+    criteria = FallCriteria.for_robot(world.robot)
     states: list[RecordedState] = []
     fell, reason, failures, k = False, None, 0, 0
     clock = time.perf_counter

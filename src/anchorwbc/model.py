@@ -1,11 +1,11 @@
 """The controller's own nominal model of the robot: rigid-body quantities of eq. (5).
 
-:class:`NominalModel` owns a separate ``MjModel``/``MjData`` (the ``world=False`` flavour of
-:mod:`anchorwbc.robots.mjcf`: same bodies, no ground, no collisions) and never touches the
-world's.  After :meth:`NominalModel.update` with a state (q, v) it holds, in MuJoCo's
-convention (q: base position [m] and quaternion (w, x, y, z), joint angles; v: base linear
-velocity in the world frame [m/s], base angular velocity in the base frame [rad/s], joint
-rates [rad/s]):
+:class:`NominalModel` owns a separate ``MjModel``/``MjData`` (the robot's nominal model,
+:meth:`anchorwbc.robots.Robot.nominal_model`: same bodies, no ground, no collisions) and
+never touches the world's.  After :meth:`NominalModel.update` with a state (q, v) it holds,
+in MuJoCo's convention (q: base position [m] and quaternion (w, x, y, z), joint angles;
+v: base linear velocity in the world frame [m/s], base angular velocity in the base frame
+[rad/s], joint rates [rad/s]):
 
 * ``M`` — the (nv, nv) mass matrix M(q) of eq. (5), rotor armature included [kg, kg m, kg m^2],
 * ``bias`` — C(q, v) v + τ_g [N, N m] (MuJoCo's ``qfrc_bias``),
@@ -36,8 +36,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from anchorwbc.robots.description import SIDES, RobotDescription
-from anchorwbc.robots.mjcf import build_model, joint_dof_indices, nominal_qpos
+from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.mjcf import joint_dof_indices, nominal_qpos
+from anchorwbc.robots.robot import Robot
 
 GRAVITY = 9.81
 
@@ -108,14 +109,14 @@ class NominalModel:
     rebuild these links (:meth:`__setstate__`).
     """
 
-    def __init__(self, desc: RobotDescription) -> None:
-        model = build_model(desc, world=False)
+    def __init__(self, robot: Robot) -> None:
+        model = robot.nominal_model()
         model.opt.gravity[:] = (0.0, 0.0, -GRAVITY)
-        self._setup(desc, model)
+        self._setup(robot, model)
 
-    def _setup(self, desc: RobotDescription, model: mujoco.MjModel) -> None:
+    def _setup(self, robot: Robot, model: mujoco.MjModel) -> None:
         """Allocate the data, outputs and the views the update writes through."""
-        self.desc = desc
+        self.robot = desc = robot
         self.model = model
         self.data = d = mujoco.MjData(model)
         m = model
@@ -134,7 +135,7 @@ class NominalModel:
             # J = M[0:3] / m (module docstring) needs world-frame base translations, no armature
             raise ValueError("the root is expected to have a free joint without armature")
         self.damping_diag = m.dof_damping.copy()
-        self.tau_max = desc.joint_array("effort")
+        self.tau_max = np.array(desc.effort, dtype=float)
         self.q_nominal = nominal_qpos(m, desc)
         nv = self.nv
         self.M = np.zeros((nv, nv))
@@ -193,7 +194,7 @@ class NominalModel:
         block-diagonal map of the rows [I, −skew(o_j)] (12 per foot, 6 columns per foot)
         with the stacked sole Jacobians; its −skew entries are written by one scatter."""
         nf = len(SIDES)
-        self._corners_local = [(np.asarray(self.desc.feet[s].corners, dtype=float),
+        self._corners_local = [(np.asarray(self.robot.feet[s].corners, dtype=float),
                                 self.feet[s].rot) for s in SIDES]
         self._offsets = np.zeros((4 * nf, 3))
         self.corner_offsets = {s: self._offsets[4 * k:4 * k + 4] for k, s in enumerate(SIDES)}
@@ -218,11 +219,11 @@ class NominalModel:
     def __getstate__(self) -> dict:
         """Pickle/copy state: the views into ``MjData`` and the stacked buffers would not
         survive a copy, so only what rebuilds them is kept."""
-        return {"desc": self.desc, "model": self.model, "q": self.q, "v": self.v}
+        return {"robot": self.robot, "model": self.model, "q": self.q, "v": self.v}
 
     def __setstate__(self, state: dict) -> None:
         """Rebuild (views included) from the model; recompute the outputs if ever updated."""
-        self._setup(state["desc"], state["model"])
+        self._setup(state["robot"], state["model"])
         if np.any(state["q"]):
             self.update(state["q"], state["v"])
 
@@ -276,7 +277,7 @@ class NominalModel:
     def corner_positions(self, side: str) -> np.ndarray:
         """(4, 3) world positions [m] of the sole's contact corners."""
         foot = self.feet[side]
-        return foot.pos + self.desc.feet[side].corners @ foot.rot.T
+        return foot.pos + self.robot.feet[side].corners @ foot.rot.T
 
     def corner_jacobians(self, side: str) -> np.ndarray:
         """(4, 3, nv) point Jacobians J_cj of the sole's corners: ṗ_cj = J_cj v (a copy of

@@ -15,6 +15,7 @@ import numpy as np
 from anchorwbc.controllers.base import Controller, ControlOutput, ControlReference
 from anchorwbc.recorder import Recorder
 from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.robot import Robot
 from anchorwbc.world import RobotState, World
 
 ReferenceFn = Callable[[float, RobotState], ControlReference]
@@ -24,10 +25,15 @@ ReferenceFn = Callable[[float, RobotState], ControlReference]
 class FallCriteria:
     """A run has fallen when the pelvis is below ``min_pelvis_height`` [m], the torso is
     tilted more than ``max_tilt`` [rad], a non-foot link touches the ground, or the state is
-    not finite."""
+    not finite.  The defaults are Valkyrie's; :meth:`for_robot` takes a robot's own."""
 
     min_pelvis_height: float = 0.55
     max_tilt: float = 1.0
+
+    @classmethod
+    def for_robot(cls, robot: Robot) -> FallCriteria:
+        """The fall thresholds of ``robot``'s spec (:class:`~anchorwbc.robots.RobotDefaults`)."""
+        return cls(robot.defaults.min_pelvis_height, robot.defaults.max_tilt)
 
 
 def fall_reason(world: World, criteria: FallCriteria) -> str | None:
@@ -75,7 +81,7 @@ def run_closed_loop(
     (e.g. a success condition); ``observer(world)`` is called after every control period
     (video capture, viewer sync)."""
     recorder = Recorder() if recorder is None else recorder
-    criteria = criteria or FallCriteria()
+    criteria = criteria or FallCriteria.for_robot(world.robot)
     substeps = max(1, int(round(controller.control_dt / world.model.opt.timestep)))
     estimate = estimator or (lambda s: s)
     state = estimate(world.state())

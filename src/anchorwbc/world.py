@@ -1,16 +1,18 @@
 """The world: MuJoCo simulation of the *true* robot on the ground.
 
-The world owns its own ``MjModel``/``MjData`` built from a robot description (see
-:mod:`anchorwbc.robots.mjcf`, ``world=True``).  The controller never sees these objects: it
+The world owns its own ``MjModel``/``MjData`` built from a robot
+(:meth:`anchorwbc.robots.Robot.world_model`).  The controller never sees these objects: it
 reads a :class:`RobotState` (copies of q, v in MuJoCo's convention, plus contact flags) and
 writes joint torques, which pass through the motors' force limits.
 
 Defaults: time step 1 ms, implicit-fast integration, elliptic friction cones, foot-ground
 friction μ = 0.7, contact time constant 5 ms (critically damped).  Foot contact is MuJoCo's
 box-plane contact of each sole box, which produces up to four contact points at the
-corners of the sole's bottom face.  Every other link has a capsule or box geom that also
-collides with the ground (never with the robot itself), so a fall can be detected by a
-non-foot contact.
+corners of the sole's bottom face (or, for a spec with ``contact: corners``, four spheres at
+those corners).  On Valkyrie every other link has a capsule or box geom that also collides
+with the ground (never with the robot itself), so a fall can be detected by a non-foot
+contact; robots from a model file collide with their soles only (falls are detected by the
+pelvis height and torso tilt).
 """
 
 from __future__ import annotations
@@ -21,14 +23,16 @@ import mujoco
 import numpy as np
 
 from anchorwbc.config.types import NonNegative, Positive, UnitInterval
-from anchorwbc.robots.description import SIDES, RobotDescription
-from anchorwbc.robots.mjcf import ContactParams, TerrainBox, build_model, nominal_qpos
+from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.mjcf import ContactParams, TerrainBox, nominal_qpos
+from anchorwbc.robots.robot import Robot
 
 
 @dataclass(frozen=True)
 class Push:
     """An external force [N] (world frame) on a body from ``start`` for ``duration`` [s],
-    applied at the body's centre of mass."""
+    applied at the body's centre of mass.  ``body = "torso"`` is the robot's torso body
+    (:attr:`anchorwbc.robots.Robot.torso`), whatever its name in the model."""
 
     force: tuple[float, float, float]
     start: NonNegative
@@ -91,19 +95,21 @@ class RobotState:
 
 
 class World:
-    """MuJoCo simulation of a robot description on a flat ground plane."""
+    """MuJoCo simulation of a robot on a flat ground plane."""
 
-    def __init__(self, desc: RobotDescription, config: WorldConfig | None = None) -> None:
-        self.desc = desc
+    def __init__(self, robot: Robot, config: WorldConfig | None = None) -> None:
+        self.robot = robot
         self.config = config or WorldConfig()
-        self.model = build_model(desc, world=True, timestep=self.config.timestep,
-                                 contact=self.config.contact, terrain=self.config.terrain)
+        self.model = robot.world_model(timestep=self.config.timestep,
+                                       contact=self.config.contact, terrain=self.config.terrain)
         self.data = mujoco.MjData(self.model)
         self._perturb_masses(self.config.link_masses)
-        self._push_bodies = {p.body: self.model.body(p.body).id for p in self.config.pushes}
-        self._sole_geom = {s: self.model.geom(f"{s}_sole_geom").id for s in SIDES}
-        # (side, geom id) pairs for the per-step contact scan
-        self._sole_items = tuple(self._sole_geom.items())
+        self._push_bodies = {p.body: self.model.body(self.body_name(p.body)).id
+                             for p in self.config.pushes}
+        self._sole_geoms = {s: frozenset(self.model.geom(g).id for g in robot.sole_geoms[s])
+                            for s in SIDES}
+        # (side, geom ids) pairs for the per-step contact scan
+        self._sole_items = tuple(self._sole_geoms.items())
         # friction cone type of the model (fixed after construction): with elliptic cones
         # a contact's normal force is its first efc_force row (mj_contactForce copies it),
         # pyramidal ones need mj_contactForce's decoding
@@ -111,10 +117,14 @@ class World:
         # views of MjData's fixed buffers (state() copies them each control step)
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
-        self._root = self.model.body(desc.root).id
-        self._torso = self.model.body(desc.torso).id
+        self._root = self.model.body(robot.root).id
+        self._torso = self.model.body(robot.torso).id
         self._force6 = np.zeros(6)
         self.reset()
+
+    def body_name(self, name: str) -> str:
+        """The model's name of body ``name``: ``"torso"`` is the robot's torso body."""
+        return self.robot.torso if name == "torso" else name
 
     def _perturb_masses(self, masses: dict[str, float]) -> None:
         for name, mass in masses.items():
@@ -136,7 +146,7 @@ class World:
     def reset(self, qpos: np.ndarray | None = None) -> None:
         """Put the robot at rest in ``qpos`` (default: the nominal standing posture)."""
         mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = nominal_qpos(self.model, self.desc) if qpos is None else qpos
+        self.data.qpos[:] = nominal_qpos(self.model, self.robot) if qpos is None else qpos
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -162,10 +172,10 @@ class World:
         addresses = contact.efc_address.tolist()  # -1: not in the constraint set
         efc_force = data.efc_force  # elliptic cones: the normal force is the first row
         out = {}
-        for side, gid in self._sole_items:
+        for side, gids in self._sole_items:
             count, force = 0, 0.0
             for (g1, g2), adr in zip(pairs, addresses, strict=True):
-                if g1 == gid or g2 == gid:
+                if g1 in gids or g2 in gids:
                     count += 1
                     force += efc_force.item(adr) if adr >= 0 else 0.0
             out[side] = FootContact(count > 0, count, force)
@@ -175,10 +185,10 @@ class World:
         """:meth:`foot_contacts` with :func:`mujoco.mj_contactForce` (pyramidal cones)."""
         pairs = self.data.contact.geom.tolist()
         out = {}
-        for side, gid in self._sole_items:
+        for side, gids in self._sole_items:
             count, force = 0, 0.0
             for i, (g1, g2) in enumerate(pairs):
-                if g1 == gid or g2 == gid:
+                if g1 in gids or g2 in gids:
                     mujoco.mj_contactForce(self.model, self.data, i, self._force6)
                     count += 1
                     force += float(self._force6[0])
@@ -187,7 +197,7 @@ class World:
 
     def non_foot_ground_contacts(self) -> list[str]:
         """Names of robot bodies other than the feet that touch the ground or terrain."""
-        sole = set(self._sole_geom.values())
+        sole = set().union(*self._sole_geoms.values())
         names = []
         for i in range(self.data.ncon):
             con = self.data.contact[i]

@@ -72,12 +72,12 @@ def test_precision_formula():
     assert cert.precision(-1.0, 0.5, 2.0, 1.0) == 0.0
 
 
-def test_controller_logs_the_certificates_of_its_state(desc, model):
+def test_controller_logs_the_certificates_of_its_state(robot, model):
     """The controller's inline V, H, supply, p_int and OT equal the certificates module's."""
     from anchorwbc.controllers import ControlReference, ProposedController
     from anchorwbc.world import World
 
-    world = World(desc)
+    world = World(robot)
     ctrl = ProposedController(model)
     state = world.state()
     rng = np.random.default_rng(4)

@@ -43,17 +43,17 @@ def _torques(controller, states, x2_fixed=True):
     return np.array(taus)
 
 
-def _fresh(desc, name, config):
-    return make_controller(name, NominalModel(desc), config=config)
+def _fresh(robot, name, config):
+    return make_controller(name, NominalModel(robot), config=config)
 
 
 def _relative(a, b):
     return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
 
 
-def test_optimised_equals_paper_formulation(desc, recorded):
-    fast = _fresh(desc, "proposed", ProposedConfig())
-    paper = _fresh(desc, "proposed", ProposedConfig(formulation="full", warm_start=False))
+def test_optimised_equals_paper_formulation(robot, recorded):
+    fast = _fresh(robot, "proposed", ProposedConfig())
+    paper = _fresh(robot, "proposed", ProposedConfig(formulation="full", warm_start=False))
     for c in (fast, paper):
         c.reset(recorded[0][0], recorded[0][1])
     a, b = _torques(fast, recorded), _torques(paper, recorded)
@@ -63,9 +63,9 @@ def test_optimised_equals_paper_formulation(desc, recorded):
 
 @pytest.mark.parametrize("name, config", [
     ("proposed", ProposedConfig), ("standard", StandardConfig)])
-def test_warm_and_cold_solves_agree(desc, recorded, name, config):
-    warm = _fresh(desc, name, config())
-    cold = _fresh(desc, name, config(warm_start=False))
+def test_warm_and_cold_solves_agree(robot, recorded, name, config):
+    warm = _fresh(robot, name, config())
+    cold = _fresh(robot, name, config(warm_start=False))
     for c in (warm, cold):
         c.reset(recorded[0][0], recorded[0][1])
     a, b = _torques(warm, recorded), _torques(cold, recorded)
@@ -75,10 +75,10 @@ def test_warm_and_cold_solves_agree(desc, recorded, name, config):
     assert s.warm_hits + s.corrected >= len(recorded) // 2
 
 
-def test_eliminated_tau_equals_explicit_tau(desc, recorded):
+def test_eliminated_tau_equals_explicit_tau(robot, recorded):
     for name, config in (("proposed", ProposedConfig), ("standard", StandardConfig)):
-        a = _fresh(desc, name, config(eliminate_tau=True, warm_start=False))
-        b = _fresh(desc, name, config(eliminate_tau=False, warm_start=False))
+        a = _fresh(robot, name, config(eliminate_tau=True, warm_start=False))
+        b = _fresh(robot, name, config(eliminate_tau=False, warm_start=False))
         for c in (a, b):
             c.reset(recorded[0][0], recorded[0][1])
         assert np.max(_relative(_torques(a, recorded), _torques(b, recorded))) < 1e-6

@@ -83,15 +83,15 @@ def test_solve_m_matches_dense_solve(model):
     np.testing.assert_allclose(model.solve_M(rhs), np.linalg.solve(model.M, rhs), atol=1e-10)
 
 
-def test_nominal_model_is_independent_of_world(desc, model):
+def test_nominal_model_is_independent_of_world(robot, model):
     """Perturbing the world's masses does not change the controller's model."""
-    world = World(desc)
+    world = World(robot)
     assert model.model is not world.model and model.data is not world.data
     world.model.body_mass[:] *= 1.5
     state = world.state()
     model.update(state.q, state.v)
     assert model.mass == np.sum(model.model.body_mass)
-    assert abs(model.mass - desc.total_mass) < 1e-9
+    assert abs(model.mass - robot.total_mass) < 1e-9
 
 
 def test_corner_jacobians_and_jdot_by_finite_differences(model):

@@ -14,10 +14,10 @@ from anchorwbc.world import World
 TOL = 1e-6
 
 
-def _standing_solution(desc, model, formulation="reduced", solver="daqp", seed=0,
+def _standing_solution(robot, model, formulation="reduced", solver="daqp", seed=0,
                        stance=("left", "right")):
     """One controller step at a perturbed standing state; returns controller, qp, x."""
-    world = World(desc)
+    world = World(robot)
     rng = np.random.default_rng(seed)
     state = world.state()
     q, v = state.q.copy(), 0.05 * rng.normal(size=model.nv)
@@ -35,8 +35,8 @@ def _standing_solution(desc, model, formulation="reduced", solver="daqp", seed=0
 
 
 @pytest.mark.parametrize("solver", ["daqp", "proxqp"])
-def test_solution_satisfies_constraints(desc, model, solver):
-    ctrl, qp, out, x2 = _standing_solution(desc, model, solver=solver)
+def test_solution_satisfies_constraints(robot, model, solver):
+    ctrl, qp, out, x2 = _standing_solution(robot, model, solver=solver)
     p = qp.problem
     lay = qp.layout
     # (17): M v̇ + h = Sᵀτ + Σ Jcᵀ f
@@ -74,7 +74,7 @@ def _grasp(model, side):
     from anchorwbc.model import skew
 
     foot = model.feet[side]
-    corners = model.desc.feet[side].corners @ foot.rot.T
+    corners = model.robot.feet[side].corners @ foot.rot.T
     g = np.zeros((6, 12))
     for i, r in enumerate(corners):
         g[0:3, 3 * i:3 * i + 3] = np.eye(3)
@@ -82,9 +82,9 @@ def _grasp(model, side):
     return g
 
 
-def test_reduced_form_satisfies_full_18_with_some_tau0(desc, model):
+def test_reduced_form_satisfies_full_18_with_some_tau0(robot, model):
     """The reduced (18) solution satisfies the paper's full (18) with τ0 = u1 − u_V, to 1e-8."""
-    ctrl, qp, out, x2 = _standing_solution(desc, model)
+    ctrl, qp, out, x2 = _standing_solution(robot, model)
     lay = qp.layout
     u1 = np.zeros(model.nv)
     u1[6:] = out.tau
@@ -100,26 +100,26 @@ def test_reduced_form_satisfies_full_18_with_some_tau0(desc, model):
     assert np.abs(residual).max() <= 1e-8 * max(1.0, np.abs(u1).max())
 
 
-def test_reduced_and_full_formulations_agree(desc, model):
+def test_reduced_and_full_formulations_agree(robot, model):
     """Same torques from the 3-row reduced (18) and the paper's 36-row (18) with τ0."""
     from anchorwbc.model import NominalModel
 
-    _, _, red, _ = _standing_solution(desc, model, "reduced", solver="proxqp")
-    _, _, full, _ = _standing_solution(desc, NominalModel(desc), "full", solver="proxqp")
+    _, _, red, _ = _standing_solution(robot, model, "reduced", solver="proxqp")
+    _, _, full, _ = _standing_solution(robot, NominalModel(robot), "full", solver="proxqp")
     np.testing.assert_allclose(full.tau, red.tau, rtol=0, atol=1e-4 * np.abs(red.tau).max())
     np.testing.assert_allclose(full.log["u2"], red.log["u2"], atol=1e-6)
 
 
-def test_daqp_and_proxqp_agree(desc, model):
+def test_daqp_and_proxqp_agree(robot, model):
     from anchorwbc.model import NominalModel
 
-    _, _, a, _ = _standing_solution(desc, model, solver="daqp")
-    _, _, b, _ = _standing_solution(desc, NominalModel(desc), solver="proxqp")
+    _, _, a, _ = _standing_solution(robot, model, solver="daqp")
+    _, _, b, _ = _standing_solution(robot, NominalModel(robot), solver="proxqp")
     np.testing.assert_allclose(a.tau, b.tau, atol=1e-4 * np.abs(a.tau).max())
 
 
-def test_single_support_qp_solves(desc, model):
-    _, qp, out, _ = _standing_solution(desc, model, stance=("left",))
+def test_single_support_qp_solves(robot, model):
+    _, qp, out, _ = _standing_solution(robot, model, stance=("left",))
     assert qp.layout.num_corners == 4
     assert out.forces.shape == (12,)
 
@@ -141,7 +141,7 @@ def test_unknown_solver_is_a_clear_error():
         make_solver("gurobi")
 
 
-def test_failed_solve_falls_back_to_held_torque(desc, model):
+def test_failed_solve_falls_back_to_held_torque(robot, model):
     """A failing solve is reported and the last torques are held; nothing raises."""
 
     class Failing:
@@ -152,7 +152,7 @@ def test_failed_solve_falls_back_to_held_torque(desc, model):
 
             return QPResult(np.zeros(problem.n), False, "forced failure", 1.0)
 
-    world = World(desc)
+    world = World(robot)
     state = world.state()
     ctrl = ProposedController(model, ProposedConfig(max_failures=2))
     ctrl.reset(state.q, state.v)
@@ -167,7 +167,7 @@ def test_failed_solve_falls_back_to_held_torque(desc, model):
     assert ctrl.failures == 3
 
 
-def test_random_states_keep_qp_feasible(desc, model):
+def test_random_states_keep_qp_feasible(robot, model):
     rng = np.random.default_rng(11)
     ctrl = ProposedController(model)
     for _ in range(5):

@@ -66,8 +66,8 @@ def test_package_table_is_the_shared_one(table):
     assert yaml.safe_load(shared.read_text(encoding="utf-8")) == table
 
 
-def test_nominal_posture_feet_flat_on_ground(desc):
-    world = World(desc)
+def test_nominal_posture_feet_flat_on_ground(robot):
+    world = World(robot)
     contacts = world.foot_contacts()
     assert all(c.num_points == 4 for c in contacts.values())
     for side in ("left", "right"):
@@ -96,8 +96,8 @@ def test_every_link_can_touch_the_ground(desc):
     assert set(desc.links) - light <= bodies_with_geom
 
 
-def test_falling_robot_touches_ground_with_other_links(desc):
-    world = World(desc)
+def test_falling_robot_touches_ground_with_other_links(robot):
+    world = World(robot)
     world.step(np.zeros(30), 3000)
     assert world.non_foot_ground_contacts()
     assert world.data.qpos[2] < 0.6
@@ -127,10 +127,10 @@ def _contacts_by_mj_contact_force(world: World) -> dict[str, tuple[bool, int, fl
 
 
 @pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
-def test_foot_contacts_match_mj_contact_force(desc, cone, monkeypatch):
+def test_foot_contacts_match_mj_contact_force(robot, cone, monkeypatch):
     """The contact scan reads efc_force directly for elliptic cones; it must give exactly
     what mj_contactForce gives, in a stance with contacts of both feet and after lift-off."""
-    import anchorwbc.world as world_module
+    import anchorwbc.robots.mjcf as mjcf_module
 
     def build(*args, **kwargs):
         m = build_model(*args, **kwargs)
@@ -138,8 +138,8 @@ def test_foot_contacts_match_mj_contact_force(desc, cone, monkeypatch):
             m.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
         return m
 
-    monkeypatch.setattr(world_module, "build_model", build)
-    world = World(desc)
+    monkeypatch.setattr(mjcf_module, "build_model", build)
+    world = World(robot)
     seen = set()
     for _ in range(60):
         feet = world.state().feet

@@ -15,13 +15,13 @@ from anchorwbc.simulation import FallCriteria, fall_reason, run_closed_loop
 from anchorwbc.world import World
 
 
-def test_registry_has_both_controllers(desc):
+def test_registry_has_both_controllers(robot):
     assert {"proposed", "standard"} <= set(controller_names())
     for name in ("proposed", "standard"):
-        ctrl = make_controller(name, NominalModel(desc))
+        ctrl = make_controller(name, NominalModel(robot))
         assert ctrl.name == name
     with pytest.raises(ValueError, match="unknown controller"):
-        make_controller("nonesuch", NominalModel(desc))
+        make_controller("nonesuch", NominalModel(robot))
 
 
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
@@ -69,17 +69,17 @@ def _hold(t, state):
     return ControlReference(np.zeros(3), np.zeros(3), np.zeros(3))
 
 
-def test_fall_detector_fires_on_collapse(desc):
-    world = World(desc)
-    result = run_closed_loop(world, _Zero(NominalModel(desc)), _hold, 4.0)
+def test_fall_detector_fires_on_collapse(robot):
+    world = World(robot)
+    result = run_closed_loop(world, _Zero(NominalModel(robot)), _hold, 4.0)
     assert result.fell
     assert result.fall_time is not None and result.fall_time < 4.0
     assert result.fall_reason
 
 
-def test_fall_detector_silent_while_standing(desc):
-    world = World(desc)
-    ctrl = make_controller("proposed", NominalModel(desc))
+def test_fall_detector_silent_while_standing(robot):
+    world = World(robot)
+    ctrl = make_controller("proposed", NominalModel(robot))
     com = world.com()
 
     def ref(t, state):

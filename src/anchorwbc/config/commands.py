@@ -15,7 +15,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from anchorwbc.config.tree import ConfigError, Layer, RunConfig, Schema, make_schema, resolve
+from anchorwbc.config.tree import (
+    ConfigError,
+    Layer,
+    RunConfig,
+    Schema,
+    check_robot,
+    make_schema,
+    resolve,
+)
 
 COMMANDS = ("stand", "walk", "bench", "campaign", "reproduce")
 
@@ -78,9 +86,30 @@ def schema_for(command: str, controllers: Sequence[str],
 def resolve_command(command: str, controllers: Sequence[str], layers: Sequence[Layer] = (),
                     scenario: str | None = None) -> RunConfig:
     """Resolve the tree of ``command`` running ``controllers`` with the user's ``layers``
-    (presets, ``--config``, flags, ``--set``) over the command's defaults."""
+    (presets, ``--config``, flags, ``--set``) over the command's defaults and the robot's
+    (:func:`anchorwbc.robots.layer.robot_layer`; the robot is the last ``robot`` the layers
+    name, default ``valkyrie``)."""
     schema = schema_for(command, controllers, scenario)
-    return resolve(schema, [*command_defaults(command, controllers), *layers])
+    robot = robot_defaults(command, controllers, layers, scenario)
+    return resolve(schema, [*command_defaults(command, controllers), robot, *layers])
+
+
+def chosen_robot(layers: Sequence[Layer]) -> str:
+    """The ``robot`` the layers name (the last one wins), validated; default Valkyrie."""
+    name = RunConfig.robot
+    for layer in layers:
+        if isinstance(layer.values, Mapping) and "robot" in layer.values:
+            name = layer.values["robot"]
+    return check_robot(name)
+
+
+def robot_defaults(command: str, controllers: Sequence[str], layers: Sequence[Layer],
+                   scenario: str | None = None) -> Layer:
+    """The layer of the chosen robot's defaults for this command."""
+    from anchorwbc.robots import load_robot  # noqa: PLC0415
+    from anchorwbc.robots.layer import robot_layer  # noqa: PLC0415
+
+    return robot_layer(load_robot(chosen_robot(layers)), command, controllers, scenario)
 
 
 def tree_from_dict(command: str, data: Mapping[str, Any],

@@ -3,7 +3,8 @@
 Every tree command takes ``--config FILE.yaml`` (a partial tree) and repeatable
 ``--set PATH=VALUE``.  The older flags stay as aliases into the tree; their help texts read
 the defaults from the dataclasses that own them.  Layers apply in this order: the command's
-defaults, ``--preset``, ``--config``, the alias flags, ``--set`` (later wins).
+defaults, the robot's defaults, ``--preset``, ``--config``, ``--robot``, the alias flags,
+``--set`` (later wins).
 """
 
 from __future__ import annotations
@@ -59,6 +60,10 @@ def add_tree_options(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("configuration tree (see `anchorwbc config show`)")
     g.add_argument("--config", metavar="FILE.yaml", dest="config_file",
                    help="a partial configuration tree (YAML), applied over the defaults")
+    g.add_argument("--robot", metavar="NAME|PATH", default=None,
+                   help="the robot (alias of `robot`): valkyrie (default), talos, g1, or the "
+                        "path of a robot spec (.yaml); its defaults (gait, gains, pushes) "
+                        "apply before --config, flags and --set")
     g.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="sets",
                    help="set one option by its dotted path, e.g. --set world.friction=0.4 "
                         "--set controllers.standard.kp=400 (VALUE is YAML); repeatable")
@@ -138,10 +143,12 @@ def alias_layer(args: argparse.Namespace, aliases: Sequence[Alias],
 def user_layers(args: argparse.Namespace, aliases: Sequence[Alias] = (),
                 controllers: Sequence[str] = (), bare_section: str | None = None,
                 presets: Sequence[Layer] = ()) -> list[Layer]:
-    """Presets, ``--config``, alias flags and ``--set``, in that order."""
+    """Presets, ``--config``, ``--robot``, alias flags and ``--set``, in that order."""
     layers = list(presets)
     if getattr(args, "config_file", None):
         layers.append(load_config_file(args.config_file))
+    if getattr(args, "robot", None):
+        layers.append(Layer("--robot", {"robot": args.robot}))
     if aliases:
         layers.append(alias_layer(args, aliases, controllers))
     layers.append(sets_layer(getattr(args, "sets", None) or [], bare_section=bare_section))

@@ -3,7 +3,7 @@
 Sections (each a dataclass that owns its defaults; nothing else writes them):
 
 ==============  ============================================================================
-``robot``       name of a built-in robot (``valkyrie``)
+``robot``       a built-in robot (``valkyrie``, ``talos``, ``g1``) or a robot spec's path
 ``world``       :class:`anchorwbc.world.WorldConfig`: rate, contact, terrain, pushes, masses
 ``gait``        :class:`anchorwbc.scenarios.walk.GaitParams`: the footstep plan's gait
 ``estimator``   :class:`anchorwbc.estimation.EstimatorConfig`: what the controller sees
@@ -39,7 +39,7 @@ import yaml
 from pydantic import TypeAdapter, ValidationError
 
 SECTIONS = ("robot", "world", "gait", "estimator", "scenario", "controllers")
-BUILTIN_ROBOTS = ("valkyrie",)
+BUILTIN_ROBOTS = ("valkyrie", "talos", "g1")  # anchorwbc.robots.registry.BUILTIN_ROBOTS
 RATE_TOLERANCE = 1e-9  # relative tolerance of "world rate = k × control rate"
 
 
@@ -383,20 +383,26 @@ def _check_finite(value: Any, path: str) -> None:
         raise ConfigError(f"{path} = {value}: must be a finite number")
 
 
-def _check_robot(value: Any) -> str:
+def check_robot(value: Any) -> str:
+    """``robot``: a built-in name, or the path of a robot spec (``.yaml``/``.yml``)."""
+    if isinstance(value, str) and value.endswith((".yaml", ".yml")):
+        return value
     if not isinstance(value, str) or value not in BUILTIN_ROBOTS:
         raise ConfigError(f"robot = {_show(value)}: unknown robot"
                           f"{_suggest(str(value), BUILTIN_ROBOTS)}; built-in robots: "
-                          f"{', '.join(BUILTIN_ROBOTS)}")
+                          f"{', '.join(BUILTIN_ROBOTS)}, or the path of a robot spec (.yaml)")
     return value
 
 
 def _check_robot_names(cfg: RunConfig) -> None:
-    """Bodies named in the world section (pushes, mass changes) exist on the robot."""
-    from anchorwbc.robots import robot_description  # noqa: PLC0415
+    """Bodies named in the world section (pushes, mass changes) exist on the robot
+    (``torso`` names the robot's torso body)."""
+    from anchorwbc.robots import load_robot  # noqa: PLC0415
 
-    links = robot_description(cfg.robot).links
-    named = [(f"world.pushes.{i}.body", p.body) for i, p in enumerate(cfg.world.pushes)]
+    robot = load_robot(cfg.robot)
+    links = robot.link_masses
+    named = [(f"world.pushes.{i}.body", p.body) for i, p in enumerate(cfg.world.pushes)
+             if p.body != "torso"]
     named += [(f"world.link_masses.{name}", name) for name in cfg.world.link_masses]
     for path, name in named:
         if name not in links:
@@ -430,7 +436,7 @@ def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
     for layer in layers:
         check_layer(schema, layer)
         tree = merge(tree, layer.values)
-    robot = _check_robot(tree.get("robot", RunConfig.robot))
+    robot = check_robot(tree.get("robot", RunConfig.robot))
     sections = {name: _build(cls, tree.get(name, {}), name)
                 for name, cls in schema.sections.items()}
     scenario = _build(schema.scenario, tree.get("scenario", {}), "scenario")

@@ -10,21 +10,24 @@ always keeps the nominal model.
 
 Scenarios and their success criteria:
 
-* ``stand`` — Fig. 3: standing CoM regulation to [-0.01, 0.05, 0.85] m (feet frame);
+* ``stand`` — Fig. 3: standing CoM regulation to [-0.01, 0.05, 0.85] m (feet frame; the
+  robot's own stand target on another robot);
   success: no fall and final ‖y1 − y3‖ < 1 cm.
 * ``noise`` — Table I: floating-base estimation noise at level ``trial mod 6``; success:
   walks 5 s without falling.
 * ``push`` — Table II: one torso push at t ~ U[1, 3.5] s, |F| ~ U[400, 600] N for 0.05 s,
-  along +y or −y with probability ½; success: walks 5 s.
+  along +y or −y with probability ½; success: walks 5 s.  On another robot the force range
+  is scaled by its mass over Valkyrie's (the same impulse per kg, :mod:`anchorwbc.robots.layer`).
 * ``terrain`` — Table II: 15 fixed bricks, x ∈ [0.25, 1.5] m, y ∈ [−0.3, 0.3] m, random
   yaw, footprint 0.10-0.20 × 0.06-0.12 m (smaller than the 0.27 × 0.16 m sole), tops 5-20 mm
   above the ground; success: both soles pass the last brick without a fall.
 * ``model_error`` — Table II: true link masses m_i ← max(δ, m_i + m_i r), r ~ N(0, 0.5)
   independently per link, δ = 0.01 kg; success: walks 5 s.
-* ``high_com`` — Table III: CoM height (0.95, 1.00, 1.02, 1.05)[trial mod 4] m; success:
-  walks 5 s; ∫τᵀτ dt is recorded.
-* ``stand_push`` — Fig. 4: standing, 800 N along −y at t = 2 s for 0.05 s; success: no
-  fall in 5 s.
+* ``high_com`` — Table III: CoM height (0.95, 1.00, 1.02, 1.05)[trial mod 4] m (times the
+  robot's default CoM height over Valkyrie's 1.00 m); success: walks 5 s; ∫τᵀτ dt is
+  recorded.
+* ``stand_push`` — Fig. 4: standing, 800 N (scaled by mass like ``push``) along −y at
+  t = 2 s for 0.05 s; success: no fall in 5 s.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ import numpy as np
 from anchorwbc.config.tree import ConfigError, RunConfig
 from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.estimation import EstimatorConfig, make_estimator
-from anchorwbc.robots import robot_description
+from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import TerrainBox
 from anchorwbc.world import Push
@@ -176,16 +179,20 @@ def draw_terrain(trial: int, seed: int, cfg: TerrainOptions) -> dict:
 def draw_model_error(trial: int, seed: int, cfg: ModelErrorOptions,
                      robot: str = "valkyrie") -> dict:
     rng = _rng(seed)
-    desc = robot_description(robot)
     masses = {}
-    for name, link in desc.links.items():
+    for name, mass in load_robot(robot).link_masses.items():
         r = float(rng.normal(0.0, cfg.sigma))
-        masses[name] = max(cfg.delta, link.mass + link.mass * r)
+        masses[name] = max(cfg.delta, mass + mass * r)
     return {"link_masses": masses, "total_mass_kg": float(sum(masses.values()))}
 
 
-def draw_high_com(trial: int, seed: int, cfg: HighComOptions) -> dict:
-    return {"com_height": COM_HEIGHTS[trial % len(COM_HEIGHTS)]}
+def draw_high_com(trial: int, seed: int, cfg: HighComOptions, robot: str = "valkyrie") -> dict:
+    """Table III's CoM height, scaled by the robot's default CoM height over Valkyrie's."""
+    from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
+
+    reference = GaitParams().com_height
+    scale = load_robot(robot).defaults.gait.get("com_height", reference) / reference
+    return {"com_height": COM_HEIGHTS[trial % len(COM_HEIGHTS)] * scale}
 
 
 def bricks_to_terrain(bricks: list[dict]) -> tuple[TerrainBox, ...]:
@@ -342,6 +349,6 @@ def options_class(name: str) -> type:
 def draw(name: str, trial: int, seed: int, config: RunConfig) -> dict:
     """Trial ``trial``'s disturbance of scenario ``name`` (the same for every controller)."""
     scenario = SCENARIOS[name]
-    if scenario.draw is draw_model_error:
-        return draw_model_error(trial, seed, config.scenario, config.robot)
+    if scenario.draw in (draw_model_error, draw_high_com):
+        return scenario.draw(trial, seed, config.scenario, config.robot)
     return scenario.draw(trial, seed, config.scenario)

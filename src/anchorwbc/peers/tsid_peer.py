@@ -89,8 +89,9 @@ from anchorwbc.controllers.standard import StandardConfig
 from anchorwbc.model import GRAVITY, NominalModel
 from anchorwbc.peers import PeerUnavailable
 from anchorwbc.qp.constraints import FrictionConstraint
-from anchorwbc.robots.description import SIDES, RobotDescription
-from anchorwbc.robots.mjcf import build_mjcf
+from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.mjcf import TableSource, build_mjcf
+from anchorwbc.robots.robot import Robot
 
 INSTALL_HINT = (
     "the TSID peer needs the optional packages tsid and pin (pinocchio): "
@@ -127,10 +128,13 @@ def require() -> None:
 
 
 # -- the pinocchio model and the velocity conventions --------------------------------------
-def pinocchio_model(desc: RobotDescription) -> Any:
-    """The robot as a pinocchio ``Model``, parsed from our nominal MJCF (``world=False``)."""
+def pinocchio_model(robot: Robot) -> Any:
+    """The robot as a pinocchio ``Model``, parsed from our nominal MJCF (``world=False``);
+    Valkyrie (a robot from a figures table) only."""
     pin, _ = _modules()
-    xml = build_mjcf(desc, world=False)
+    if not isinstance(robot.source, TableSource):
+        raise PeerUnavailable(f"the TSID peer runs on Valkyrie only, not {robot.name}")
+    xml = build_mjcf(robot.source.desc, world=False)
     fd, path = tempfile.mkstemp(suffix=".xml", prefix="anchorwbc_")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -204,7 +208,7 @@ def check_equivalence(nominal: NominalModel, n_states: int = 8, seed: int = 0) -
     transform as h_mj = Tᵀ (h_pin + M_pin Ṫ v_mj) because T depends on q), and the worst
     absolute errors of the CoM [m] and the sole/torso frame positions [m]."""
     pin, _ = _modules()
-    pm = pinocchio_model(nominal.desc)
+    pm = pinocchio_model(nominal.robot)
     pd = pm.createData()
     rng = np.random.default_rng(seed)
     mass_pin = float(pin.computeTotalMass(pm))
@@ -213,7 +217,7 @@ def check_equivalence(nominal: NominalModel, n_states: int = 8, seed: int = 0) -
            "mass_matrix_rel": 0.0, "kinetic_energy_rel": 0.0, "bias_rel": 0.0,
            "com_abs_m": 0.0, "frame_pos_abs_m": 0.0, "n_states": n_states}
     frames = {f"{s}_sole": None for s in SIDES}
-    frames[nominal.desc.torso] = None
+    frames[nominal.robot.torso] = None
     for name in frames:
         frames[name] = pm.getFrameId(name)
     for _ in range(n_states):
@@ -289,7 +293,7 @@ class TsidStandardPeer:
         self._pin, self._tsid = pin, tsid
         self.nominal = nominal
         self.config = config = config or StandardConfig()
-        desc = nominal.desc
+        desc = nominal.robot
         self.pin_model = pinocchio_model(desc)
         self.robot = tsid.RobotWrapper(self.pin_model, False)
         self.formulation = tsid.InverseDynamicsFormulationAccForce("anchorwbc", self.robot,
@@ -493,7 +497,7 @@ def nominal_dynamics_residual(nominal: NominalModel, q: np.ndarray, v: np.ndarra
     r[6:] -= out.tau
     for side, f in out.forces.items():
         foot = nominal.feet[side]
-        corners = nominal.desc.feet[side].corners @ foot.rot.T
+        corners = nominal.robot.feet[side].corners @ foot.rot.T
         wrench = np.concatenate([f.sum(axis=0), np.cross(corners, f).sum(axis=0)])
         r -= foot.jac.T @ wrench
     return float(np.abs(r).max() / np.abs(nominal.bias).max())
@@ -517,9 +521,9 @@ def compare(states: Sequence, config: StandardConfig,
 
     from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
-    from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
+    from anchorwbc.robots import load_robot  # noqa: PLC0415
 
-    desc = valkyrie()
+    desc = load_robot("valkyrie")
     nominal = NominalModel(desc)
     equivalence = check_equivalence(nominal)
     peer = TsidStandardPeer(NominalModel(desc), config)
@@ -600,9 +604,9 @@ def _blocked_replay(states: Sequence, config, block: int) -> dict:
     """Step timings [µs] of the blocked pass of :func:`compare` (fresh instances)."""
     from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
-    from anchorwbc.robots.description import valkyrie  # noqa: PLC0415
+    from anchorwbc.robots import load_robot  # noqa: PLC0415
 
-    desc = valkyrie()
+    desc = load_robot("valkyrie")
     ours = make_controller("standard", NominalModel(desc), config)
     peer = TsidStandardPeer(NominalModel(desc), config)
     n = len(states)

@@ -1,14 +1,16 @@
-"""Robot descriptions and their MuJoCo models; built-in robots by name."""
+"""Robots: built-in (``valkyrie``, ``talos``, ``g1``) or a URDF/MJCF file with a small spec.
+
+:func:`load_robot` turns the configuration tree's ``robot`` value (a built-in name or the
+path of a spec ``.yaml``) into a :class:`Robot`, which yields the world's and the
+controller's MuJoCo models and the names and sizes the rest of the package needs.
+"""
 
 from __future__ import annotations
 
 from anchorwbc.robots.description import RobotDescription, valkyrie
+from anchorwbc.robots.registry import BUILTIN_ROBOTS, is_spec_path, load_robot
+from anchorwbc.robots.robot import REFERENCE_MASS, Robot, RobotDefaults
+from anchorwbc.robots.spec import RobotSpec, RobotSpecError
 
-BUILTIN = {"valkyrie": valkyrie}
-
-
-def robot_description(name: str) -> RobotDescription:
-    """The description of built-in robot ``name`` (section ``robot`` of the tree)."""
-    if name not in BUILTIN:
-        raise ValueError(f"unknown robot {name!r}; built-in robots: {', '.join(BUILTIN)}")
-    return BUILTIN[name]()
+__all__ = ["BUILTIN_ROBOTS", "REFERENCE_MASS", "Robot", "RobotDefaults", "RobotDescription",
+           "RobotSpec", "RobotSpecError", "is_spec_path", "load_robot", "valkyrie"]

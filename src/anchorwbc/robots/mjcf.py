@@ -230,17 +230,29 @@ def build_model(desc: RobotDescription, **kwargs) -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(build_mjcf(desc, **kwargs))
 
 
-def joint_qpos_indices(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
-    """qpos addresses of the table's joints, in table order."""
+@dataclass(frozen=True, eq=False)
+class TableSource:
+    """The model source of a robot given by a figures table (:func:`build_model`)."""
+
+    desc: RobotDescription
+
+    def build(self, *, world: bool, **kwargs) -> mujoco.MjModel:
+        """The world (``world=True``) or nominal flavour (module docstring)."""
+        return build_model(self.desc, world=world, **kwargs)
+
+
+def joint_qpos_indices(model: mujoco.MjModel, desc) -> np.ndarray:
+    """qpos addresses of the joints ``desc.joint_names`` (a description or a
+    :class:`~anchorwbc.robots.robot.Robot`), in that order."""
     return np.array([model.jnt_qposadr[model.joint(n).id] for n in desc.joint_names])
 
 
-def joint_dof_indices(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
-    """qvel addresses of the table's joints, in table order."""
+def joint_dof_indices(model: mujoco.MjModel, desc) -> np.ndarray:
+    """qvel addresses of the joints ``desc.joint_names``, in that order."""
     return np.array([model.jnt_dofadr[model.joint(n).id] for n in desc.joint_names])
 
 
-def nominal_qpos(model: mujoco.MjModel, desc: RobotDescription) -> np.ndarray:
+def nominal_qpos(model: mujoco.MjModel, desc) -> np.ndarray:
     """Standing configuration: nominal joint angles, level pelvis at the origin in x-y, and the
     pelvis height at which the lower of the two sole frames is exactly at z = 0 [m]."""
     qpos = model.qpos0.copy()

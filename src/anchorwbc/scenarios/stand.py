@@ -30,12 +30,11 @@ from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.recorder import Recorder
-from anchorwbc.robots import robot_description
+from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.robot import PAPER_TARGET
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import RobotState, World, WorldConfig
-
-PAPER_TARGET = (-0.01, 0.05, 0.85)
 
 
 @dataclass
@@ -104,9 +103,9 @@ def run_stand(config: RunConfig | None = None, media=None) -> StandRun:
     options: StandOptions = config.scenario
     options.validate()
     name, ccfg = config.only_controller()
-    desc = robot_description(config.robot)
-    world = World(desc, config.world)
-    controller = make_controller(name, NominalModel(desc), ccfg)
+    robot = load_robot(config.robot)
+    world = World(robot, config.world)
+    controller = make_controller(name, NominalModel(robot), ccfg)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.target is None:
         target = world.com()

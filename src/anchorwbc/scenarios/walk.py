@@ -37,7 +37,7 @@ from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.planning.swing import SwingTrajectory
 from anchorwbc.qp.context import SwingTarget
 from anchorwbc.recorder import Recorder, max_ignoring_nan
-from anchorwbc.robots import robot_description
+from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
@@ -238,9 +238,9 @@ def build_walk(config: RunConfig) -> WalkSetup:
     (one controller; the world section carries the disturbances)."""
     name, ccfg = config.only_controller()
     options: WalkOptions = config.scenario
-    desc = robot_description(config.robot)
-    world = World(desc, config.world)
-    controller = make_controller(name, NominalModel(desc), ccfg)
+    robot = load_robot(config.robot)
+    world = World(robot, config.world)
+    controller = make_controller(name, NominalModel(robot), ccfg)
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.plan_file is not None:
