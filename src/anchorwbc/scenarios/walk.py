@@ -31,13 +31,13 @@ from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.controllers.base import Controller
 from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
-from anchorwbc.planning.footsteps import FootstepPlan, curved_plan, load_plan
+from anchorwbc.planning.footsteps import FootGeometry, FootstepPlan, curved_plan, load_plan
 from anchorwbc.planning.gait import GaitSchedule, GaitSegment
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.planning.swing import SwingTrajectory
 from anchorwbc.qp.context import SwingTarget
 from anchorwbc.recorder import Recorder, max_ignoring_nan
-from anchorwbc.robots import load_robot
+from anchorwbc.robots import Robot, load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
@@ -251,13 +251,20 @@ def build_walk(config: RunConfig) -> WalkSetup:
             options.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
             step_width=g.step_width, single_support=g.single_support,
             double_support=g.double_support, initial_double_support=g.initial_double_support,
-            final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0))
+            final_double_support=g.final_double_support, start_position=(mid[0], mid[1], 0.0),
+            geometry=sole_geometry(robot))
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
     gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
                         early_touchdown=options.early_touchdown)
     reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
                               controller.control_dt)
     return WalkSetup(world, controller, plan, lip, gait, reference)
+
+
+def sole_geometry(robot: Robot) -> FootGeometry:
+    """The footstep planner's foot rectangle [m]: the robot's sole (both soles alike)."""
+    length, width = robot.feet["left"].box_size[0:2]
+    return FootGeometry(length=float(length), width=float(width))
 
 
 def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> None:

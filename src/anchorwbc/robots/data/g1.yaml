@@ -24,7 +24,7 @@ armature: {per_effort: 3.0e-4}  # Valkyrie's rule (no rotor data in the URDF)
 defaults:
   # Valkyrie's gait and stand target scaled by the nominal CoM height ratio h / 0.951 m
   # (lengths only; timing unchanged); step width = the nominal distance between the soles
-  gait: {step_length: 0.35, step_width: 0.237, com_height: 0.71, apex_height: 0.07}
+  gait: {step_length: 0.35, step_width: 0.237, com_height: 0.66, apex_height: 0.07}
   stand_target: [-0.0071, 0.0355, 0.604]
   fall: {min_pelvis_height: 0.4, max_tilt: 1.0}
   gain_rule: mass

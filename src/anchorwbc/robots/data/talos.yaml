@@ -30,7 +30,7 @@ armature: {per_effort: 3.0e-4}  # Valkyrie's rule (no rotor data in the URDF)
 defaults:
   # Valkyrie's gait and stand target scaled by the nominal CoM height ratio h / 0.951 m
   # (lengths only; timing unchanged); step width = the nominal distance between the soles
-  gait: {step_length: 0.46, step_width: 0.17, com_height: 0.92, apex_height: 0.092}
+  gait: {step_length: 0.46, step_width: 0.17, com_height: 0.86, apex_height: 0.092}
   stand_target: [-0.0092, 0.0461, 0.783]
   fall: {min_pelvis_height: 0.55, max_tilt: 1.0}
   gain_rule: mass
