@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 
 from anchorwbc.model import NominalModel
-from anchorwbc.robots import load_robot
+from anchorwbc.robots import RobotSpecError, load_robot
 from anchorwbc.robots.description import valkyrie
+from anchorwbc.robots.registry import example_robot_data_dir
+
+#: The built-in robots that come from example-robot-data URDFs (extra ``[robots]``).
+FILE_ROBOTS = ("talos", "g1")
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +25,21 @@ def desc():
 def robot():
     """The built-in Valkyrie :class:`~anchorwbc.robots.Robot`."""
     return load_robot("valkyrie")
+
+
+def erd_or_skip():
+    """The example-robot-data ``robots/`` folder, or skip the test with the reason."""
+    try:
+        return example_robot_data_dir()
+    except RobotSpecError as exc:
+        pytest.skip(f"example-robot-data not installed ({exc})")
+
+
+@pytest.fixture(scope="module", params=FILE_ROBOTS)
+def file_robot(request):
+    """Each built-in robot that comes from a URDF (talos, g1); skipped without the extra."""
+    erd_or_skip()
+    return load_robot(request.param)
 
 
 @pytest.fixture()
