@@ -173,3 +173,16 @@ def test_missing_database_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
         write_report(tmp_path / "nope.sqlite", tmp_path / "out")
     assert not (tmp_path / "nope.sqlite").exists()
+
+
+def test_campaigns_are_grouped_per_robot():
+    """Stores from before robots existed are Valkyrie's; Valkyrie's group comes first."""
+    from anchorwbc.experiments.report import CampaignData, campaigns_by_robot  # noqa: PLC0415
+
+    def camp(robot: str | None) -> CampaignData:
+        tree = {} if robot is None else {"robot": robot}
+        return CampaignData({"config_json": {"tree": tree}, "scenario": "push"}, [])
+
+    groups = campaigns_by_robot([camp("talos"), camp(None), camp("g1"), camp("valkyrie")])
+    assert list(groups) == ["valkyrie", "g1", "talos"]
+    assert [len(g) for g in groups.values()] == [2, 1, 1]

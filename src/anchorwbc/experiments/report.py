@@ -703,20 +703,51 @@ def build_report(db: str | Path, out_dir: str | Path) -> str:
     db = Path(db)
     with ResultStore(db) as store:
         campaigns = load_campaigns(store)
-    primary = primary_campaigns(campaigns)
     lines = ["# anchorwbc — Sec. IV reproduction report", "",
              f"Generated {utc_now()} from the result database alone (no simulation). "
              "Ours = proposed controller (interface (8) + QP (15)); Standard = the standard "
              "whole-body QP (22).", ""]
-    lines += _table_i(primary.get("noise"))
+    groups = campaigns_by_robot(campaigns)
+    if list(groups) in ([], ["valkyrie"]):
+        lines += _robot_sections(campaigns, db, Path(out_dir) / "figures")
+    else:
+        for robot, group in groups.items():
+            lines += [f"# Robot: {robot}", "",
+                      f"Campaigns of `robot: {robot}` (the paper's figures are Valkyrie's).", ""]
+            lines += _robot_sections(group, db, Path(out_dir) / "figures" / _slug(robot))
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def campaign_robot(camp: CampaignData) -> str:
+    """The robot of a campaign's tree (stores written before robots: ``valkyrie``)."""
+    tree = _config(camp.info).get("tree")
+    return str(tree.get("robot", "valkyrie")) if isinstance(tree, dict) else "valkyrie"
+
+
+def campaigns_by_robot(campaigns: Sequence[CampaignData]) -> dict[str, list[CampaignData]]:
+    """Campaigns grouped by robot, Valkyrie first, then by name."""
+    groups: dict[str, list[CampaignData]] = {}
+    for camp in campaigns:
+        groups.setdefault(campaign_robot(camp), []).append(camp)
+    return dict(sorted(groups.items(), key=lambda kv: (kv[0] != "valkyrie", kv[0])))
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in Path(name).stem)
+
+
+def _robot_sections(campaigns: Sequence[CampaignData], db: Path, fig_dir: Path) -> list[str]:
+    """Tables, figures and the campaign list of one robot's campaigns."""
+    primary = primary_campaigns(campaigns)
+    lines = _table_i(primary.get("noise"))
     lines += _table_ii(primary)
     lines += _table_iii(primary.get("high_com"))
     lines += _failure_section(primary)
     lines += _solve_time_section(primary)
     lines += _epsilon_section(primary)
-    lines += _figures_section(primary, Path(out_dir) / "figures")
+    lines += _figures_section(primary, fig_dir)
     lines += _campaigns_section(campaigns, primary, db)
-    return "\n".join(lines).rstrip() + "\n"
+    return lines
 
 
 def write_report(db: str | Path, out_dir: str | Path) -> Path:
