@@ -97,11 +97,14 @@ class RobotState:
 class World:
     """MuJoCo simulation of a robot on a flat ground plane."""
 
-    def __init__(self, robot: Robot, config: WorldConfig | None = None) -> None:
+    def __init__(self, robot: Robot, config: WorldConfig | None = None,
+                 visual: bool = False) -> None:
+        """``visual``: draw the robot's meshes (for videos and the viewer; same dynamics)."""
         self.robot = robot
         self.config = config or WorldConfig()
         self.model = robot.world_model(timestep=self.config.timestep,
-                                       contact=self.config.contact, terrain=self.config.terrain)
+                                       contact=self.config.contact, terrain=self.config.terrain,
+                                       visual=visual)
         self.data = mujoco.MjData(self.model)
         self._perturb_masses(self.config.link_masses)
         self._push_bodies = {p.body: self.model.body(self.body_name(p.body)).id

@@ -118,3 +118,14 @@ def test_short_walk_does_not_fall(file_robot, controller):
 
 def test_load_robot_is_cached(file_robot):
     assert load_robot(file_robot.name) is file_robot
+
+
+def test_visual_world_draws_meshes_with_the_same_dynamics(file_robot):
+    """Videos: the meshes are drawn (found through package:// URIs) but neither collide nor
+    weigh anything."""
+    plain, drawn = World(file_robot), World(file_robot, visual=True)
+    assert plain.model.nmesh == 0 and drawn.model.nmesh > 0
+    for name in ("body_mass", "body_inertia", "body_ipos", "dof_armature", "dof_damping"):
+        np.testing.assert_array_equal(getattr(drawn.model, name), getattr(plain.model, name))
+    meshes = drawn.model.geom_type == mujoco.mjtGeom.mjGEOM_MESH
+    assert not np.any(drawn.model.geom_contype[meshes] | drawn.model.geom_conaffinity[meshes])

@@ -154,3 +154,27 @@ def test_unknown_robot_name(capsys):
     assert main(["config", "show", "walk", "--robot", "atlas"]) == 2
     err = capsys.readouterr().err.strip()
     assert "robot = 'atlas': unknown robot" in err and "valkyrie, talos, g1" in err
+
+
+@pytest.fixture()
+def without_example_robot_data(monkeypatch):
+    """As if the ``[robots]`` extra were not installed (the robot cache cleared around)."""
+    from importlib import metadata  # noqa: PLC0415
+
+    import anchorwbc.robots.registry as registry  # noqa: PLC0415
+
+    def missing(name: str):
+        raise metadata.PackageNotFoundError(name)
+
+    load_robot.cache_clear()
+    monkeypatch.setattr(registry.metadata, "distribution", missing)
+    yield
+    load_robot.cache_clear()
+
+
+def test_missing_extra_is_one_line_naming_it(without_example_robot_data, capsys):
+    assert main(["config", "show", "walk", "--robot", "g1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "example-robot-data" in err and 'pip install -e ".[robots]"' in err
+    assert main(["config", "show", "walk"]) == 0  # Valkyrie needs no extra

@@ -236,8 +236,9 @@ class TableSource:
 
     desc: RobotDescription
 
-    def build(self, *, world: bool, **kwargs) -> mujoco.MjModel:
-        """The world (``world=True``) or nominal flavour (module docstring)."""
+    def build(self, *, world: bool, visual: bool = False, **kwargs) -> mujoco.MjModel:
+        """The world (``world=True``) or nominal flavour (module docstring); ``visual`` is
+        ignored (the table's shapes are the drawing)."""
         return build_model(self.desc, world=world, **kwargs)
 
 

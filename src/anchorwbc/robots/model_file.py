@@ -4,8 +4,10 @@ MuJoCo parses the file (``mujoco.MjSpec.from_file``: URDF or MJCF), and this mod
 parsed spec before compiling it, in this order:
 
 1. mesh geoms of bodies with an explicit inertial are deleted with their meshes (no mesh
-   file is read); every remaining geom is made non-colliding (contacts are the soles only);
-   keyframes, sensors and the file's own actuators are deleted (their sizes change);
+   file is read), except in the world's *visual* flavour (videos), where they stay as
+   massless drawings and their files are found (``package://`` URIs resolved against the
+   model file's folders); every remaining geom is made non-colliding (contacts are the soles
+   only); keyframes, sensors and the file's own actuators are deleted (their sizes change);
 2. the ``lock`` joints are welded at their angle (the child body is rotated, the joint
    deleted);
 3. the floating-base body gets a free joint (:data:`~anchorwbc.robots.mjcf.FREE_JOINT`),
@@ -50,13 +52,16 @@ class ModelFile:
 
     def build(self, *, world: bool, timestep: float = 0.001,
               contact: ContactParams | None = None, base_height: float = 1.0,
-              terrain: tuple[TerrainBox, ...] = ()) -> mujoco.MjModel:
-        """Compile the world (``world=True``) or nominal flavour (see module docstring)."""
+              terrain: tuple[TerrainBox, ...] = (), visual: bool = False) -> mujoco.MjModel:
+        """Compile the world (``world=True``) or nominal flavour (see module docstring);
+        ``visual`` keeps the mesh geoms as drawings (world flavour, for videos)."""
         from anchorwbc.robots.mjcf import default_contact  # noqa: PLC0415
 
         contact = contact or default_contact()
         s = self._parse()
-        _strip(s)
+        _strip(s, keep_meshes=visual and world)
+        if visual and world:
+            _resolve_mesh_files(s, self.path)
         _lock_joints(s, self.spec.lock, self.spec.name)
         root = _body(s, self.spec.floating_base, "floating_base", self.spec.name)
         _add_free_joint(s, root, base_height, self.spec.name)
@@ -108,21 +113,43 @@ def _body(s: mujoco.MjSpec, name: str, field: str, robot: str) -> mujoco.MjsBody
     return body
 
 
-def _strip(s: mujoco.MjSpec) -> None:
-    """Delete mesh geoms of bodies with an explicit inertial (and all meshes then unused),
-    keyframes, sensors and actuators; make every other geom non-colliding."""
+def _strip(s: mujoco.MjSpec, keep_meshes: bool = False) -> None:
+    """Delete mesh geoms of bodies with an explicit inertial (unless ``keep_meshes``: then
+    they stay, massless) and all meshes then unused, keyframes, sensors and actuators; make
+    every other geom non-colliding."""
     for geom in list(s.geoms):
         body = geom.parent
         if geom.type == mujoco.mjtGeom.mjGEOM_MESH and body.explicitinertial:
-            s.delete(geom)
-        else:
-            geom.contype, geom.conaffinity, geom.group = 0, 0, 1
+            if not keep_meshes:
+                s.delete(geom)
+                continue
+            geom.density = 0.0
+        geom.contype, geom.conaffinity, geom.group = 0, 0, 1
     used = {g.meshname for g in s.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH}
     for mesh in list(s.meshes):
         if mesh.name not in used:
             s.delete(mesh)
     for element in [*s.keys, *s.sensors, *s.actuators]:
         s.delete(element)
+
+
+def _resolve_mesh_files(s: mujoco.MjSpec, model_file: Path) -> None:
+    """Absolute mesh paths: ``package://PKG/REST`` is REST under the first folder above the
+    model file that holds it; a relative path is relative to the model file's folder."""
+    folder = model_file.resolve().parent
+    meshdir = folder / s.meshdir if s.meshdir else folder
+    for mesh in s.meshes:
+        file = mesh.file
+        if file.startswith("package://"):
+            rest = file[len("package://"):].split("/", 1)[-1]
+            found = next((anc / rest for anc in (folder, *folder.parents)
+                          if (anc / rest).is_file()), None)
+            if found is None:
+                raise RobotSpecError(f"mesh {file}: not found above {folder}")
+            mesh.file = str(found)
+        elif not Path(file).is_absolute():
+            mesh.file = str(meshdir / file)
+    s.meshdir = ""
 
 
 def _axis_angle_quat(axis: np.ndarray, angle: float) -> np.ndarray:

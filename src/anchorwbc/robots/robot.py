@@ -39,7 +39,7 @@ class ModelSource(Protocol):
 
     def build(self, *, world: bool, timestep: float = 0.001,
               contact: ContactParams | None = None, base_height: float = 1.0,
-              terrain: tuple[TerrainBox, ...] = ()) -> mujoco.MjModel: ...
+              terrain: tuple[TerrainBox, ...] = (), visual: bool = False) -> mujoco.MjModel: ...
 
 
 @dataclass(frozen=True)
@@ -99,10 +99,12 @@ class Robot:
         return self.total_mass / REFERENCE_MASS
 
     def world_model(self, *, timestep: float = 0.001, contact: ContactParams | None = None,
-                    terrain: tuple[TerrainBox, ...] = ()) -> mujoco.MjModel:
-        """The world's model: ground, sole contacts, motors with the torque limits."""
+                    terrain: tuple[TerrainBox, ...] = (), visual: bool = False
+                    ) -> mujoco.MjModel:
+        """The world's model: ground, sole contacts, motors with the torque limits;
+        ``visual`` adds the model file's meshes as drawings (videos; same dynamics)."""
         return self.source.build(world=True, timestep=timestep, contact=contact,
-                                 terrain=terrain)
+                                 terrain=terrain, visual=visual)
 
     def nominal_model(self) -> mujoco.MjModel:
         """The controller's nominal model: same bodies, no ground, contacts disabled."""

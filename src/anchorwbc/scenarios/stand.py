@@ -104,7 +104,7 @@ def run_stand(config: RunConfig | None = None, media=None) -> StandRun:
     options.validate()
     name, ccfg = config.only_controller()
     robot = load_robot(config.robot)
-    world = World(robot, config.world)
+    world = World(robot, config.world, visual=media is not None)
     controller = make_controller(name, NominalModel(robot), ccfg)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.target is None:

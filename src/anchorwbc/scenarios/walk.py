@@ -233,13 +233,14 @@ class WalkSetup(NamedTuple):
     reference: WalkReference
 
 
-def build_walk(config: RunConfig) -> WalkSetup:
+def build_walk(config: RunConfig, visual: bool = False) -> WalkSetup:
     """World, controller, plan, LIP plan, gait and reference of a walking run of a tree
-    (one controller; the world section carries the disturbances)."""
+    (one controller; the world section carries the disturbances; ``visual``: the world
+    draws the robot's meshes, for videos)."""
     name, ccfg = config.only_controller()
     options: WalkOptions = config.scenario
     robot = load_robot(config.robot)
-    world = World(robot, config.world)
+    world = World(robot, config.world, visual=visual)
     controller = make_controller(name, NominalModel(robot), ccfg)
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
@@ -282,7 +283,7 @@ def run_walk(config: RunConfig | None = None, media=None) -> WalkRun:
     """Run a walk of a resolved tree; ``media`` (:class:`anchorwbc.media.RunMedia`) records
     video/opens a viewer."""
     config = config or walk_tree()
-    world, controller, plan, lip, gait, reference = build_walk(config)
+    world, controller, plan, lip, gait, reference = build_walk(config, media is not None)
     seconds = config.scenario.seconds
     seconds = seconds if seconds is not None else plan.t_end
     recorder = Recorder()
