@@ -83,3 +83,18 @@ def test_robot_flag_after_config_file_wins(tmp_path, capsys):
     cfg.write_text("robot: talos\n", encoding="utf-8")
     assert main(["config", "show", "walk", "--config", str(cfg), "--robot", "g1"]) == 0
     assert yaml.safe_load(capsys.readouterr().out)["robot"] == "g1"
+
+
+def test_terrain_bricks_follow_the_robots_walk_and_sole():
+    erd_or_skip()
+    g1 = load_robot("g1")
+    tree = _tree("campaign", ["proposed"], Layer("t", {"robot": "g1"}), scenario="terrain")
+    step = g1.defaults.gait["step_length"] / 0.5
+    assert tree.scenario.x_range == pytest.approx((0.25 * step, 1.5 * step))
+    length, width = g1.feet["left"].box_size[0:2]
+    assert tree.scenario.length_range == pytest.approx((0.10 * length / 0.27,
+                                                        0.20 * length / 0.27))
+    assert tree.scenario.width_range == pytest.approx((0.06 * width / 0.16, 0.12 * width / 0.16))
+    assert tree.scenario.height_range == (0.005, 0.020)
+    valkyrie = _tree("campaign", ["proposed"], scenario="terrain")
+    assert valkyrie.scenario.x_range == (0.25, 1.5)

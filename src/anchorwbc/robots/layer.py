@@ -10,7 +10,12 @@ layers (presets, ``--config``, flags, ``--set``), so anything the user sets wins
 * for every run controller with task weights, the robot's ``task_weights`` (the same for
   every controller);
 * the campaign push magnitudes scaled by r: ``push``'s ``force_range`` (the paper's
-  400-600 N) and ``stand_push``'s ``force`` (800 N), i.e. the same impulse per kilogram.
+  400-600 N) and ``stand_push``'s ``force`` (800 N), i.e. the same impulse per kilogram;
+* ``terrain``'s brick field scaled to the robot's walk: ``x_range`` by its step length over
+  Valkyrie's 0.5 m (so the bricks lie where its 8-step walk goes), ``y_range`` by its step
+  width over 0.276 m, the bricks' ``length_range``/``width_range`` by its sole's length and
+  width over Valkyrie's 0.27 × 0.16 m (the same size relative to the sole); the heights
+  (5-20 mm) are not scaled.
 
 Valkyrie's layer changes nothing (its defaults are the dataclasses' defaults, r = 1).
 """
@@ -24,8 +29,11 @@ from typing import Any
 from anchorwbc.config.tree import Layer, merge
 from anchorwbc.robots.robot import Robot
 
-#: The campaign scenarios' push forces [N] scaled by the rule, and their options' fields.
-PUSH_FIELDS = {"push": ("force_range", (400.0, 600.0)), "stand_push": ("force", 800.0)}
+#: Valkyrie's sole (length, width) [m]: the reference of the brick sizes.
+REFERENCE_SOLE = (0.27, 0.16)
+
+#: The campaign scenarios' push forces [N] scaled by the rule: scenario -> options field.
+PUSH_FIELDS = {"push": "force_range", "stand_push": "force"}
 
 
 def _fields(cls: type) -> set[str]:
@@ -58,14 +66,37 @@ def controller_layer(robot: Robot, controllers: Sequence[str]) -> dict[str, Any]
 
 
 def scenario_layer(robot: Robot, command: str, scenario: str | None) -> dict[str, Any]:
-    """``scenario`` entries of the robot's layer (stand target, scaled pushes)."""
+    """``scenario`` entries of the robot's layer (stand target, scaled pushes, bricks)."""
     if command == "stand" or (command == "campaign" and scenario == "stand"):
         return {"target": list(robot.defaults.stand_target)}
+    if command != "campaign" or scenario is None:
+        return {}
+    from anchorwbc.experiments.scenarios import options_class  # noqa: PLC0415
+
+    default = options_class(scenario)()
     ratio = robot.mass_ratio
-    if command == "campaign" and scenario in PUSH_FIELDS and ratio != 1.0:
-        field, value = PUSH_FIELDS[scenario]
-        return {field: _scaled(value, ratio)}
+    if scenario in PUSH_FIELDS and ratio != 1.0:
+        field = PUSH_FIELDS[scenario]
+        return {field: _scaled(getattr(default, field), ratio)}
+    if scenario == "terrain":
+        return terrain_layer(robot, default)
     return {}
+
+
+def terrain_layer(robot: Robot, default: Any) -> dict[str, Any]:
+    """The brick field scaled to the robot's gait and sole (module docstring)."""
+    from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
+
+    valkyrie_gait, gait = GaitParams(), robot.defaults.gait
+    length, width = robot.feet["left"].box_size[0:2]
+    ref_length, ref_width = REFERENCE_SOLE
+    ratios = {"x_range": gait.get("step_length", valkyrie_gait.step_length)
+              / valkyrie_gait.step_length,
+              "y_range": gait.get("step_width", valkyrie_gait.step_width)
+              / valkyrie_gait.step_width,
+              "length_range": length / ref_length, "width_range": width / ref_width}
+    return {field: _scaled(getattr(default, field), ratio)
+            for field, ratio in ratios.items() if ratio != 1.0}
 
 
 def robot_layer(robot: Robot, command: str, controllers: Sequence[str],
