@@ -104,7 +104,6 @@ def test_stand_reaches_the_robots_target(file_robot, controller):
         assert s["v_final_over_peak"] < 0.05
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
 def test_short_walk_does_not_fall(file_robot, controller):
     """The first two steps of the robot's default plan (5 s)."""
