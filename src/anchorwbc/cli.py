@@ -40,15 +40,40 @@ def _media(args: argparse.Namespace):
     return media if media.active else None
 
 
-def _run_and_report(run_fn, config, write_outputs, args: argparse.Namespace) -> int:
-    """Run a scenario with the media options, write its outputs, print the summary."""
+def _check_outputs(args: argparse.Namespace, tree) -> None:
+    """The run's output directory and video file, checked before anything runs."""
+    from anchorwbc.outputs import check_output_dir, check_output_file  # noqa: PLC0415
+
+    check_output_dir(args.out, overwrite=args.overwrite, config=tree.to_dict())
+    if args.video:
+        check_output_file(args.video, flag="--video")
+
+
+def _run_and_report(run_fn, tree, write_outputs, args: argparse.Namespace,
+                    seconds: float) -> int:
+    """Run a scenario with a progress line and the media options, write its outputs (also
+    after Ctrl-C: what ran, marked ``interrupted``, exit 130), print the summary."""
+    from anchorwbc.run_progress import RunProgress  # noqa: PLC0415
+
+    progress = RunProgress(seconds, args.command, enabled=not args.no_progress)
     t0 = time.perf_counter()
-    run = run_fn(config, media=_media(args))
+    try:
+        run = run_fn(tree, media=_media(args), on_step=progress)
+    except KeyboardInterrupt:
+        progress.close()
+        print("anchorwbc: interrupted before the first control step; nothing written",
+              file=sys.stderr)
+        return 130
+    progress.close()
     wall = time.perf_counter() - t0
     paths = write_outputs(run, args.out)
     print(json.dumps(run.summary, indent=2))
-    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated; wrote "
+    interrupted = run.summary.get("interrupted", False)
+    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated"
+          f"{' (interrupted)' if interrupted else ''}; wrote "
           f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    if interrupted:
+        return 130
     return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
 
 
@@ -96,26 +121,59 @@ def _cmd_stand(args: argparse.Namespace) -> int:
     from anchorwbc.scenarios.stand import run_stand, write_outputs  # noqa: PLC0415
 
     tree = _tree(args, "stand")
+    _check_outputs(args, tree)
     name, _ = tree.only_controller()
     opts = tree.scenario
     print(f"anchorwbc stand: {name} controller, {opts.seconds:g} s, reference "
           f"{opts.reference}, target {opts.target and list(opts.target)} m (feet frame)",
           file=sys.stderr)
-    return _run_and_report(run_stand, tree, write_outputs, args)
+    return _run_and_report(run_stand, tree, write_outputs, args, opts.seconds)
 
 
 def _cmd_walk(args: argparse.Namespace) -> int:
-    from anchorwbc.scenarios.walk import run_walk, write_outputs  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import check_walk, run_walk, write_outputs  # noqa: PLC0415
 
     tree = _tree(args, "walk")
     name, _ = tree.only_controller()
-    gait = tree.gait
-    print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
-          f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
-    return _run_and_report(run_walk, tree, write_outputs, args)
+    gait, opts = tree.gait, tree.scenario
+    plan = check_walk(tree)  # plan errors before anything
+    if args.export_plan:
+        return _export_plan(tree, args.export_plan)
+    _check_outputs(args, tree)
+    if opts.plan_file:
+        print(f"anchorwbc walk: {name} controller, plan {opts.plan_file} ({plan.n_steps} "
+              f"steps), CoM height {gait.com_height} m", file=sys.stderr)
+    else:
+        print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
+              f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
+    seconds = opts.seconds if opts.seconds is not None else float(plan.t_end)
+    return _run_and_report(run_walk, tree, write_outputs, args, seconds)
+
+
+def _export_plan(tree, path: str) -> int:
+    from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import export_plan  # noqa: PLC0415
+
+    check_output_file(path, flag="--export-plan")
+    plan = export_plan(tree, path)
+    print(f"wrote {path}: {plan.n_steps} steps, {plan.t_end:g} s (walk it with --plan {path})",
+          file=sys.stderr)
+    return 0
+
+
+def _capped_workers(args: argparse.Namespace) -> int:
+    """``--workers``, capped at the usable CPUs for the local backend (with a note)."""
+    from anchorwbc.experiments.runner import cap_workers  # noqa: PLC0415
+
+    workers, note = cap_workers(args.workers, args.backend)
+    if note:
+        print(f"anchorwbc: note: {note}", file=sys.stderr)
+    return workers
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
+    import sqlite3  # noqa: PLC0415
+
     from anchorwbc.experiments.campaign import (  # noqa: PLC0415
         format_summary,
         run_scenario_campaign,
@@ -124,16 +182,26 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
 
     controllers = _controllers(args)
-    validate_request(args.scenario, args.trials, controllers, args.workers, args.backend)
+    workers = _capped_workers(args)
+    validate_request(args.scenario, args.trials, controllers, workers, args.backend)
     tree = _tree(args, "campaign")
     try:
         summary = run_scenario_campaign(
-            args.scenario, args.trials, controllers, args.seed, args.workers, args.backend,
-            args.db, ray_address=args.ray_address, progress=not args.no_progress, tree=tree)
+            args.scenario, args.trials, controllers, args.seed, workers, args.backend,
+            args.db, ray_address=args.ray_address, progress=not args.no_progress, tree=tree,
+            retry_errors=not args.keep_errors)
     except CampaignInterrupted as exc:
         print(format_summary(args.scenario, exc.summary, args.db), file=sys.stderr)
         return 130
+    except sqlite3.DatabaseError as exc:  # the file went bad while the campaign ran
+        print(f"anchorwbc: error: {args.db}: {exc}", file=sys.stderr)
+        return 2
     print(format_summary(args.scenario, summary, args.db))
+    if summary.errors:
+        print(f"anchorwbc: {summary.errors} of {summary.total} runs crashed (error column "
+              f"of {args.db}); re-run to retry them" + ("" if args.keep_errors else
+              ", or add --keep-errors to keep them"), file=sys.stderr)
+        return 1
     return 0
 
 
@@ -141,11 +209,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
 
     try:
-        path = write_report(args.db, args.out)
+        path = write_report(args.db, args.out, campaign=args.campaign)
     except FileNotFoundError as exc:
         print(f"anchorwbc: error: {exc}", file=sys.stderr)
         return 2
     print(path)
+    return 0
+
+
+def _cmd_campaigns(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.inventory import format_inventory  # noqa: PLC0415
+
+    print(format_inventory(args.db))
     return 0
 
 
@@ -158,7 +233,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     layers = user_layers(args)
     t0 = time.perf_counter()
     try:
-        path = reproduce(args.out, workers=args.workers, quick=args.quick, seed=args.seed,
+        path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,
+                         seed=args.seed,
                          backend=args.backend, ray_address=args.ray_address,
                          progress=not args.no_progress, layers=layers)
     except CampaignInterrupted:
@@ -175,6 +251,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
 
     tree = _tree(args, "bench")
+    if args.json:
+        from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+
+        check_output_file(args.json, flag="--json")
     opts = tree.scenario
     rates = "/".join(f"{c.control_rate:g}" for c in tree.controllers.values())
     print(f"anchorwbc bench: {', '.join(tree.controller_names)} at {rates} Hz, "
@@ -205,12 +285,12 @@ def _cmd_config_show(args: argparse.Namespace) -> int:
 
     command, scenario = args.target_command, args.scenario
     if command not in COMMANDS:
-        from anchorwbc.experiments.scenarios import SCENARIOS  # noqa: PLC0415
+        from anchorwbc.experiments.scenarios import scenario_names  # noqa: PLC0415
 
-        if command not in SCENARIOS:
+        if command not in scenario_names():
             raise ConfigError(f"config show {command}: unknown command; choose one of "
                               f"{', '.join(COMMANDS)} or a campaign scenario "
-                              f"({', '.join(SCENARIOS)})")
+                              f"({', '.join(scenario_names())})")
         command, scenario = "campaign", command
     aliases = {"stand": STAND_ALIASES, "walk": WALK_ALIASES, "bench": BENCH_ALIASES}
     args.aliases = aliases.get(command, [])
@@ -249,21 +329,30 @@ def _add_backend_options(p: argparse.ArgumentParser, workers: int) -> None:
 def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     camp = sub.add_parser("campaign", help="run/resume a paired Monte-Carlo campaign of a "
                                            "Sec. IV scenario into a SQLite result file")
-    camp.add_argument("scenario", help="stand, stand_push, noise, push, terrain, model_error "
-                                       "or high_com")
+    camp.add_argument("scenario", help="a registered scenario: stand, stand_push, noise, push, "
+                                       "terrain, model_error, high_com, or one of an installed "
+                                       "package (entry points anchorwbc.scenarios)")
     camp.add_argument("--trials", type=int, required=True, help="number of trials")
     camp.add_argument("--controllers", default="proposed,standard",
                       help="comma-separated controllers (proposed,standard)")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
     camp.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
     add_tree_options(camp)
+    camp.add_argument("--keep-errors", action="store_true",
+                      help="keep crashed trials as recorded (default: re-run them)")
     _add_backend_options(camp, workers=1)
     camp.set_defaults(func=_cmd_campaign, aliases=[])
 
     rep = sub.add_parser("report", help="write report.md and figures from a result file")
     rep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
     rep.add_argument("--out", default="out/report", help="output directory (out/report)")
+    rep.add_argument("--campaign", metavar="ID",
+                     help="report only this campaign (id or unique prefix; see campaigns)")
     rep.set_defaults(func=_cmd_report)
+
+    lst = sub.add_parser("campaigns", help="list the campaigns of a result file")
+    lst.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    lst.set_defaults(func=_cmd_campaigns)
 
     repro = sub.add_parser("reproduce", help="run all Sec. IV campaigns at the paper's counts "
                                              "into OUT/results.sqlite, then the report")
@@ -297,6 +386,14 @@ def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
     bench.set_defaults(func=_cmd_bench, aliases=BENCH_ALIASES)
 
 
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fail-on-fall", action="store_true",
+                   help="exit 1 if the robot fell (default: exit 0, the summary says 'fell')")
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into --out even if it holds another run's outputs")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+
+
 def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
     from anchorwbc.scenarios.stand import StandOptions  # noqa: PLC0415
 
@@ -316,7 +413,7 @@ def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
                             f"({' '.join(f'{x:g}' for x in default_of(d, 'target'))})")
     stand.add_argument("--controller", default="proposed",
                        help="registered controller: proposed (default), standard, ...")
-    stand.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_run_options(stand)
     aliases = add_controller_flags(stand)
     add_tree_options(stand)
     _add_media_options(stand)
@@ -357,8 +454,11 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> None:
                            "anchorwbc.planning.footsteps) instead of the generated one")
     walk.add_argument("--early-touchdown", action="store_const", const=True, default=None,
                       help="switch a swing foot to stance when it touches down early")
+    walk.add_argument("--export-plan", metavar="PLAN.json",
+                      help="write the footstep plan of the gait options (at the robot's feet) "
+                           "to a JSON file and exit without walking")
     walk.add_argument("--out", default="out/walk", help="output directory (out/walk)")
-    walk.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_run_options(walk)
     aliases = add_controller_flags(walk)
     add_tree_options(walk)
     _add_media_options(walk)
@@ -407,8 +507,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except (ValueError, RuntimeError) as exc:
-        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        print(f"anchorwbc: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters (newlines of user input, ...) escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 if __name__ == "__main__":

@@ -36,11 +36,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from anchorwbc.robots.description import SIDES
+from anchorwbc.constants import GRAVITY, SIDES
 from anchorwbc.robots.mjcf import joint_dof_indices, nominal_qpos
 from anchorwbc.robots.robot import Robot
-
-GRAVITY = 9.81
 
 
 def skew(p: np.ndarray) -> np.ndarray:

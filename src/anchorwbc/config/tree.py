@@ -394,6 +394,18 @@ def check_robot(value: Any) -> str:
     return value
 
 
+def _check_duration(cfg: RunConfig) -> None:
+    """A run lasts at least one control period of every controller."""
+    seconds = getattr(cfg.scenario, "seconds", None)
+    if seconds is None:
+        return
+    for name, ccfg in cfg.controllers.items():
+        period = 1.0 / float(getattr(ccfg, "control_rate", math.inf))
+        if seconds < period * (1.0 - RATE_TOLERANCE):
+            raise ConfigError(f"scenario.seconds = {seconds:g}: shorter than one control "
+                              f"period of controllers.{name} ({period:g} s)")
+
+
 def _check_robot_names(cfg: RunConfig) -> None:
     """Bodies named in the world section (pushes, mass changes) exist on the robot
     (``torso`` names the robot's torso body)."""
@@ -446,6 +458,7 @@ def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
     cfg = RunConfig(scenario=scenario, controllers=controllers, robot=robot,
                     command=schema.command, **sections)
     _check_rates(cfg)
+    _check_duration(cfg)
     _check_robot_names(cfg)
     return cfg
 

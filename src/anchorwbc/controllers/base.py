@@ -10,6 +10,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from anchorwbc.config.types import Positive
+from anchorwbc.constants import SIDES
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.context import SwingTarget
 
@@ -26,7 +27,7 @@ class ControlReference:
     p_lip: np.ndarray
     v_lip: np.ndarray
     a_lip: np.ndarray
-    stance: tuple[str, ...] = ("left", "right")
+    stance: tuple[str, ...] = SIDES
     swing: dict[str, SwingTarget] = field(default_factory=dict)
     load: dict[str, float] = field(default_factory=dict)
     torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))
@@ -58,7 +59,12 @@ class Controller(Protocol):
     """What a controller implements to run in ``stand``, ``walk``, campaigns and ``bench``.
 
     ``config_class`` (a dataclass, ideally a :class:`ControllerConfig` subclass) is its
-    section of the configuration tree; the factory is called as ``cls(model, config)``."""
+    section of the configuration tree; the factory is called as ``cls(model, config)``.
+    ``step`` returns a :class:`ControlOutput` whose ``log`` holds the controller's own
+    per-step quantities (the same keys every step): the recorder logs each as a column.
+    ``run_meta`` gives the scalars fixed for a run (stored with the log), ``summary`` the
+    controller's own figures of a run from those columns, ``counters`` event counts (e.g.
+    warm starts).  :class:`BaseController` gives empty defaults of the last three."""
 
     name: str
     model: NominalModel
@@ -70,6 +76,30 @@ class Controller(Protocol):
 
     def step(self, q: np.ndarray, v: np.ndarray, t: float,
              ref: ControlReference) -> ControlOutput: ...
+
+    def run_meta(self) -> dict[str, float]: ...
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict[str, Any]: ...
+
+    def counters(self) -> dict[str, int]: ...
+
+
+class BaseController:
+    """Defaults of the optional parts of the :class:`Controller` protocol."""
+
+    config_class: ClassVar[type] = ControllerConfig
+
+    def run_meta(self) -> dict[str, float]:
+        """Scalars fixed for the run (none)."""
+        return {}
+
+    def summary(self, log: dict[str, np.ndarray]) -> dict[str, Any]:
+        """The controller's own figures of a run (none)."""
+        return {}
+
+    def counters(self) -> dict[str, int]:
+        """Event counts of the run (none)."""
+        return {}
 
 
 ControllerFactory = Callable[..., Controller]

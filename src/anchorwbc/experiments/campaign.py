@@ -31,7 +31,7 @@ from anchorwbc.experiments.runner import (
     build_specs,
     run_campaign,
 )
-from anchorwbc.experiments.scenarios import SCENARIOS, draw
+from anchorwbc.experiments.scenarios import draw, get_scenario
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.experiments.trials import run_trial
 
@@ -77,8 +77,7 @@ def validate_request(
     """Check a campaign request, raising :class:`ValueError` with a clear message."""
     from anchorwbc.controllers import controller_names  # noqa: PLC0415
 
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; choose one of {sorted(SCENARIOS)}")
+    get_scenario(scenario)  # ConfigError (a ValueError) for an unknown one
     if trials < 1:
         raise ValueError(f"--trials must be >= 1, got {trials}")
     if workers < 1:
@@ -138,11 +137,12 @@ def run_scenario_campaign(
     progress: bool = True,
     layers: Sequence[Layer] = (),
     tree: RunConfig | None = None,
+    retry_errors: bool = True,
 ) -> CampaignSummary:
     """Run (or resume) ``trials`` paired trials of ``scenario`` for ``controllers``.
 
     Args:
-        scenario: A name of :data:`~anchorwbc.experiments.scenarios.SCENARIOS`.
+        scenario: A registered scenario (:func:`~anchorwbc.experiments.scenarios.scenario_names`).
         trials: Number of trials (trial indices ``0 .. trials-1``).
         controllers: Registered controller names.
         seed: Campaign seed (trial ``i`` uses ``trial_seed(seed, i)``).
@@ -154,6 +154,7 @@ def run_scenario_campaign(
         progress: Show a progress line on stderr.
         layers: Configuration layers (``--config``, ``--set``) of the campaign's tree.
         tree: An already resolved tree (then ``layers`` and ``overrides`` are ignored).
+        retry_errors: Re-run trials recorded as crashed (False: keep them).
 
     Returns:
         The runner's :class:`CampaignSummary`.
@@ -170,14 +171,16 @@ def run_scenario_campaign(
     specs = campaign_specs(meta, tree)
     with ResultStore(db) as store:
         return run_campaign(store, meta, specs, run_trial, workers=workers, backend=backend,
-                            ray_address=ray_address, progress=progress)
+                            ray_address=ray_address, progress=progress,
+                            retry_errors=retry_errors)
 
 
 def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> str:
     """Human-readable multi-line summary of a finished (or interrupted) campaign."""
     lines = [
         f"campaign {summary.campaign_id} ({scenario}) in {db}",
-        f"  trials: {summary.total} requested, {summary.skipped} already recorded, "
+        f"  {summary.total // max(len(summary.counts), 1)} trials x {len(summary.counts)} "
+        f"controllers = {summary.total} runs requested: {summary.skipped} already recorded, "
         f"{summary.ran} run now, {summary.errors} crashed",
     ]
     for name, (succ, recorded) in summary.counts.items():

@@ -92,6 +92,7 @@ from anchorwbc.qp.constraints import FrictionConstraint
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import TableSource, build_mjcf
 from anchorwbc.robots.robot import Robot
+from anchorwbc.timing import percentile_header, percentile_row, percentiles
 
 INSTALL_HINT = (
     "the TSID peer needs the optional packages tsid and pin (pinocchio): "
@@ -519,7 +520,6 @@ def compare(states: Sequence, config: StandardConfig,
     ``config``: the standard controller's section of the tree (its rate, gains, weights)."""
     from dataclasses import replace  # noqa: PLC0415
 
-    from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
     from anchorwbc.robots import load_robot  # noqa: PLC0415
 
@@ -602,7 +602,6 @@ def compare(states: Sequence, config: StandardConfig,
 
 def _blocked_replay(states: Sequence, config, block: int) -> dict:
     """Step timings [µs] of the blocked pass of :func:`compare` (fresh instances)."""
-    from anchorwbc.bench import percentiles  # noqa: PLC0415
     from anchorwbc.controllers import make_controller  # noqa: PLC0415
     from anchorwbc.robots import load_robot  # noqa: PLC0415
 
@@ -642,7 +641,6 @@ def format_comparison(peer: dict) -> list[str]:
     """Printable lines of :func:`compare`'s result."""
     eq, ag, st = peer["equivalence"], peer["agreement"], peer["standard_replay"]
 
-    from anchorwbc.bench import percentile_header, percentile_row  # noqa: PLC0415
 
     def row(label: str, p: dict) -> str:
         return percentile_row(label, p, width=28)
