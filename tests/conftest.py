@@ -1,4 +1,4 @@
-"""Shared fixtures: one robot description and nominal model per test session."""
+"""Shared fixtures: Valkyrie's description and robot, a fresh nominal model per test."""
 
 from __future__ import annotations
 
@@ -7,17 +7,44 @@ import numpy as np
 import pytest
 
 from anchorwbc.model import NominalModel
+from anchorwbc.robots import RobotSpecError, load_robot
 from anchorwbc.robots.description import valkyrie
+from anchorwbc.robots.registry import example_robot_data_dir
+
+#: The built-in robots that come from example-robot-data URDFs (extra ``[robots]``).
+FILE_ROBOTS = ("talos", "g1")
 
 
 @pytest.fixture(scope="session")
 def desc():
+    """Valkyrie's figures table (:class:`~anchorwbc.robots.RobotDescription`)."""
     return valkyrie()
 
 
+@pytest.fixture(scope="session")
+def robot():
+    """The built-in Valkyrie :class:`~anchorwbc.robots.Robot`."""
+    return load_robot("valkyrie")
+
+
+def erd_or_skip():
+    """The example-robot-data ``robots/`` folder, or skip the test with the reason."""
+    try:
+        return example_robot_data_dir()
+    except RobotSpecError as exc:
+        pytest.skip(f"example-robot-data not installed ({exc})")
+
+
+@pytest.fixture(scope="module", params=FILE_ROBOTS)
+def file_robot(request):
+    """Each built-in robot that comes from a URDF (talos, g1); skipped without the extra."""
+    erd_or_skip()
+    return load_robot(request.param)
+
+
 @pytest.fixture()
-def model(desc):
-    return NominalModel(desc)
+def model(robot):
+    return NominalModel(robot)
 
 
 def random_state(model: NominalModel, rng: np.random.Generator, scale: float = 0.3):
@@ -41,9 +68,9 @@ def truth(desc):
 
 
 @pytest.fixture(scope="session")
-def nominal(desc):
+def nominal(robot):
     """One nominal model for the QP tests (each test updates it at its own state)."""
-    return NominalModel(desc)
+    return NominalModel(robot)
 
 
 @pytest.fixture()

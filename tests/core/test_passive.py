@@ -88,13 +88,13 @@ def _relative(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
 
 
-def test_row_agrees_with_the_full_formulation(desc, recorded) -> None:
+def test_row_agrees_with_the_full_formulation(robot, recorded) -> None:
     """The reduced row (M v)ᵀv̇ − (J K_D v)ᵀu2 ≤ … (τ eliminated, warm start) and the paper's
     (N v)ᵀτ0 ≤ … (τ, τ0 variables, cold solves) give the same torques."""
-    fast = PassiveController(NominalModel(desc))
-    paper = PassiveController(NominalModel(desc),
+    fast = PassiveController(NominalModel(robot))
+    paper = PassiveController(NominalModel(robot),
                               PassiveConfig(formulation="full", warm_start=False))
-    proposed = ProposedController(NominalModel(desc))
+    proposed = ProposedController(NominalModel(robot))
     tau_fast, p_fast = _replay(fast, recorded)
     tau_paper, p_paper = _replay(paper, recorded)
     tau_prop, p_prop = _replay(proposed, recorded)
@@ -133,20 +133,20 @@ class _Infeasible(PassiveController):
                             slack_scale=self.slack_scale, offset=self.offset)]
 
 
-def _rest(desc):
+def _rest(robot):
     world, _, _, _, _, reference = build_walk(walk_tree(controller="proposed"))
     state = world.state()
     return state.q, np.zeros_like(state.v), reference(0.0, state)
 
 
 @pytest.mark.parametrize("formulation", ["reduced", "full"])
-def test_slack_takes_exactly_the_missing_power_at_rest(desc, formulation) -> None:
+def test_slack_takes_exactly_the_missing_power_at_rest(robot, formulation) -> None:
     """At v = 0 every coefficient of the row vanishes, so p_int ≤ −Δ can only be met by
     s = Δ; nothing else of the solution moves."""
-    q, v, ref = _rest(desc)
+    q, v, ref = _rest(robot)
     delta = 50.0
-    lowered = _Infeasible(NominalModel(desc), delta, formulation=formulation)
-    plain = PassiveController(NominalModel(desc), PassiveConfig(formulation=formulation))
+    lowered = _Infeasible(NominalModel(robot), delta, formulation=formulation)
+    plain = PassiveController(NominalModel(robot), PassiveConfig(formulation=formulation))
     outs = []
     for ctrl in (lowered, plain):
         ctrl.reset(q, v)
@@ -159,13 +159,13 @@ def test_slack_takes_exactly_the_missing_power_at_rest(desc, formulation) -> Non
     np.testing.assert_allclose(relaxed.tau, normal.tau, rtol=1e-7, atol=1e-6)
 
 
-def test_slack_engages_and_is_counted_on_a_moving_robot(desc, recorded) -> None:
+def test_slack_engages_and_is_counted_on_a_moving_robot(robot, recorded) -> None:
     """A row lowered by 1 MW cannot be met while walking: the QP still solves, the slack
     is positive and at most what the unconstrained solution would need, and the step is
     counted as relaxed."""
     delta = 1e6
-    ctrl = _Infeasible(NominalModel(desc), delta)
-    ref_ctrl = ProposedController(NominalModel(desc))
+    ctrl = _Infeasible(NominalModel(robot), delta)
+    ref_ctrl = ProposedController(NominalModel(robot))
     states = recorded[10:14]
     _, p_prop = _replay(ref_ctrl, states)
     ctrl.reset(states[0][0], states[0][1])
@@ -181,8 +181,8 @@ def test_slack_engages_and_is_counted_on_a_moving_robot(desc, recorded) -> None:
 
 
 # ---------------------------------------------------------------------------- registry
-def test_registry_layout_and_config(desc) -> None:
-    model = NominalModel(desc)
+def test_registry_layout_and_config(robot) -> None:
+    model = NominalModel(robot)
     ctrl = make_controller("passive", model)
     assert isinstance(ctrl, PassiveController) and isinstance(ctrl.config, PassiveConfig)
     assert PassiveController.config_class is PassiveConfig

@@ -19,9 +19,9 @@ SECONDS = 0.3
 SHIFT = np.array([0.0, 0.02, -0.01])  # m: the CoM is asked to move a little
 
 
-def _run(desc, controller_cls):
-    world = World(desc)
-    ctrl = controller_cls(NominalModel(desc))
+def _run(robot, controller_cls):
+    world = World(robot)
+    ctrl = controller_cls(NominalModel(robot))
     ctrl.model.update(world.state().q, world.state().v)
     target = ctrl.model.com + SHIFT
 
@@ -36,13 +36,13 @@ def _run(desc, controller_cls):
 
 
 @pytest.fixture(scope="module")
-def proposed(desc):
-    return _run(desc, ProposedController)
+def proposed(robot):
+    return _run(robot, ProposedController)
 
 
 @pytest.fixture(scope="module")
-def standard(desc):
-    return _run(desc, StandardController)
+def standard(robot):
+    return _run(robot, StandardController)
 
 
 def test_measured_columns(proposed):

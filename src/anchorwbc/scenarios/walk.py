@@ -32,13 +32,13 @@ from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.controllers.base import Controller
 from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
-from anchorwbc.planning.footsteps import FootstepPlan, curved_plan, load_plan
+from anchorwbc.planning.footsteps import FootGeometry, FootstepPlan, curved_plan, load_plan
 from anchorwbc.planning.gait import GaitSchedule, GaitSegment
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
 from anchorwbc.planning.swing import SwingTrajectory
 from anchorwbc.qp.context import SwingTarget
 from anchorwbc.recorder import Recorder
-from anchorwbc.robots import robot_description
+from anchorwbc.robots import Robot, load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
@@ -240,12 +240,14 @@ MIN_SWING_S = 0.2
 
 
 def _generated_plan(config: RunConfig, start: tuple[float, float, float]) -> FootstepPlan:
+    """The tree's generated plan from ``start`` [m], with the robot's sole as the foot."""
     g, options = config.gait, config.scenario
     return curved_plan(
         options.turn_per_step, n_steps=g.n_steps, step_length=g.step_length,
         step_width=g.step_width, single_support=g.single_support,
         double_support=g.double_support, initial_double_support=g.initial_double_support,
-        final_double_support=g.final_double_support, start_position=start)
+        final_double_support=g.final_double_support, start_position=start,
+        geometry=sole_geometry(load_robot(config.robot)))
 
 
 def plan_duration(config: RunConfig, plan: FootstepPlan | None = None) -> float:
@@ -278,21 +280,22 @@ def export_plan(config: RunConfig, path: str) -> FootstepPlan:
     schema of :mod:`anchorwbc.planning.footsteps`): a file to edit and walk with ``--plan``."""
     from anchorwbc.planning.footsteps import save_plan  # noqa: PLC0415
 
-    world = World(robot_description(config.robot), config.world)
+    world = World(load_robot(config.robot), config.world)
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     plan = _generated_plan(config, (float(mid[0]), float(mid[1]), 0.0))
     save_plan(plan, path)
     return plan
 
 
-def build_walk(config: RunConfig) -> WalkSetup:
+def build_walk(config: RunConfig, visual: bool = False) -> WalkSetup:
     """World, controller, plan, LIP plan, gait and reference of a walking run of a tree
-    (one controller; the world section carries the disturbances)."""
+    (one controller; the world section carries the disturbances; ``visual``: the world
+    draws the robot's meshes, for videos)."""
     name, ccfg = config.only_controller()
     options: WalkOptions = config.scenario
-    desc = robot_description(config.robot)
-    world = World(desc, config.world)
-    controller = make_controller(name, NominalModel(desc), ccfg)
+    robot = load_robot(config.robot)
+    world = World(robot, config.world, visual=visual)
+    controller = make_controller(name, NominalModel(robot), ccfg)
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.plan_file is not None:
@@ -307,6 +310,12 @@ def build_walk(config: RunConfig) -> WalkSetup:
     reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
                               controller.control_dt)
     return WalkSetup(world, controller, plan, lip, gait, reference)
+
+
+def sole_geometry(robot: Robot) -> FootGeometry:
+    """The footstep planner's foot rectangle [m]: the robot's sole (both soles alike)."""
+    length, width = robot.feet["left"].box_size[0:2]
+    return FootGeometry(length=float(length), width=float(width))
 
 
 def _check_plan_start(plan: FootstepPlan, world: World, tol: float = 0.02) -> None:
@@ -326,7 +335,7 @@ def run_walk(config: RunConfig | None = None, media=None, on_step=None) -> WalkR
     the summary covers what ran and says ``interrupted``; ``KeyboardInterrupt`` if nothing
     ran."""
     config = config or walk_tree()
-    world, controller, plan, lip, gait, reference = build_walk(config)
+    world, controller, plan, lip, gait, reference = build_walk(config, media is not None)
     seconds = config.scenario.seconds
     seconds = seconds if seconds is not None else plan.t_end
     recorder = Recorder()
