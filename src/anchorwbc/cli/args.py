@@ -1,0 +1,65 @@
+"""From parsed arguments to the configuration tree: the flags that are aliases into the tree,
+the controllers named on the command line, and the resolved, validated tree."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from anchorwbc.config.flags import Alias, user_layers
+
+STAND_ALIASES = [Alias("seconds", "scenario", "seconds"),
+                 Alias("reference", "scenario", "reference"),
+                 Alias("transition", "scenario", "transition_s"),
+                 Alias("target", "scenario", "target")]
+
+
+GAIT_FIELDS = ("n_steps", "step_length", "step_width", "single_support", "double_support",
+               "apex_height", "com_height")
+
+
+WALK_ALIASES = [*(Alias(f, "gait", f) for f in GAIT_FIELDS),
+                Alias("seconds", "scenario", "seconds"),
+                Alias("turn", "scenario", "turn_per_step", math.radians),
+                Alias("plan", "scenario", "plan_file"),
+                Alias("early_touchdown", "scenario", "early_touchdown")]
+
+
+BENCH_ALIASES = [Alias("seconds", "scenario", "seconds"), Alias("warmup", "scenario", "warmup")]
+
+
+def controller_list(args: argparse.Namespace) -> list[str]:
+    if getattr(args, "controllers", None):
+        return [c.strip() for c in args.controllers.split(",") if c.strip()]
+    return [getattr(args, "controller", None) or "proposed"]
+
+
+def resolve_tree(args: argparse.Namespace, command: str):
+    """The resolved tree of ``command`` from the parsed arguments (validated)."""
+    from anchorwbc.config import gait_preset_layer, resolve_command  # noqa: PLC0415
+
+    controllers = controller_list(args)
+    aliases: list[Alias] = list(getattr(args, "aliases", []))
+    presets = [gait_preset_layer(args.preset)] if getattr(args, "preset", None) else []
+    scenario = getattr(args, "scenario", None) if command == "campaign" else None
+    bare = "scenario" if command == "campaign" else None
+    layers = user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+    if command == "campaign" and scenario is None:
+        from anchorwbc.config import ConfigError  # noqa: PLC0415
+
+        raise ConfigError("config show campaign needs a scenario, e.g. "
+                          "`anchorwbc config show campaign push`")
+    return resolve_command(command, controllers, layers, scenario=scenario)
+
+
+def controller_flag_aliases() -> list[Alias]:
+    from anchorwbc.config.flags import controller_aliases  # noqa: PLC0415
+
+    return [*controller_aliases(), Alias("world_rate", "world", "rate")]
+
+
+def default_controllers(command: str) -> tuple[str, ...]:
+    """The controllers a command runs when none are named (campaign, bench, reproduce)."""
+    from anchorwbc.experiments.campaign import DEFAULT_CONTROLLERS  # noqa: PLC0415
+
+    return DEFAULT_CONTROLLERS

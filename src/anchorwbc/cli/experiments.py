@@ -1,0 +1,94 @@
+"""The campaign commands: ``campaign``, ``report``, ``campaigns`` and ``reproduce``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from anchorwbc.cli.args import controller_list, resolve_tree
+from anchorwbc.config.flags import user_layers
+
+
+def _capped_workers(args: argparse.Namespace) -> int:
+    """``--workers``, capped at the usable CPUs for the local backend (with a note)."""
+    from anchorwbc.experiments.runner import cap_workers  # noqa: PLC0415
+
+    workers, note = cap_workers(args.workers, args.backend)
+    if note:
+        print(f"anchorwbc: note: {note}", file=sys.stderr)
+    return workers
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    import sqlite3  # noqa: PLC0415
+
+    from anchorwbc.experiments.campaign import (  # noqa: PLC0415
+        format_summary,
+        run_scenario_campaign,
+        validate_request,
+    )
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+
+    controllers = controller_list(args)
+    workers = _capped_workers(args)
+    validate_request(args.scenario, args.trials, controllers, workers, args.backend)
+    tree = resolve_tree(args, "campaign")
+    try:
+        summary = run_scenario_campaign(
+            args.scenario, args.trials, controllers, args.seed, workers, args.backend,
+            args.db, ray_address=args.ray_address, progress=not args.no_progress, tree=tree,
+            retry_errors=not args.keep_errors)
+    except CampaignInterrupted as exc:
+        print(format_summary(args.scenario, exc.summary, args.db), file=sys.stderr)
+        return 130
+    except sqlite3.DatabaseError as exc:  # the file went bad while the campaign ran
+        print(f"anchorwbc: error: {args.db}: {exc}", file=sys.stderr)
+        return 2
+    print(format_summary(args.scenario, summary, args.db))
+    if summary.errors:
+        print(f"anchorwbc: {summary.errors} of {summary.total} runs crashed (error column "
+              f"of {args.db}); re-run to retry them" + ("" if args.keep_errors else
+              ", or add --keep-errors to keep them"), file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.report import write_report  # noqa: PLC0415
+
+    try:
+        path = write_report(args.db, args.out, campaign=args.campaign)
+    except FileNotFoundError as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
+
+
+def cmd_campaigns(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.inventory import format_inventory  # noqa: PLC0415
+
+    print(format_inventory(args.db))
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.reproduce import reproduce  # noqa: PLC0415
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    layers = user_layers(args)
+    t0 = time.perf_counter()
+    try:
+        path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,
+                         seed=args.seed,
+                         backend=args.backend, ray_address=args.ray_address,
+                         progress=not args.no_progress, layers=layers)
+    except CampaignInterrupted:
+        print(f"interrupted after {time.perf_counter() - t0:.0f} s; re-run the same command "
+              "to resume", file=sys.stderr)
+        return 130
+    print(path)
+    return 0

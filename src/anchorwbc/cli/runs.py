@@ -1,0 +1,164 @@
+"""The commands that run one simulation or benchmark: ``stand``, ``walk``, ``bench``, and
+``config show``, which prints the tree they would run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from anchorwbc.cli.args import (
+    BENCH_ALIASES,
+    STAND_ALIASES,
+    WALK_ALIASES,
+    controller_flag_aliases,
+    default_controllers,
+    resolve_tree,
+)
+
+
+def _media(args: argparse.Namespace):
+    from anchorwbc.media import RunMedia  # noqa: PLC0415
+
+    media = RunMedia(video=args.video, viewer=args.viewer)
+    return media if media.active else None
+
+
+def _check_outputs(args: argparse.Namespace, tree) -> None:
+    """The run's output directory and video file, checked before anything runs."""
+    from anchorwbc.outputs import check_output_dir, check_output_file  # noqa: PLC0415
+
+    check_output_dir(args.out, overwrite=args.overwrite, config=tree.to_dict())
+    if args.video:
+        check_output_file(args.video, flag="--video")
+
+
+def _run_and_report(run_fn, tree, write_outputs, args: argparse.Namespace,
+                    seconds: float) -> int:
+    """Run a scenario with a progress line and the media options, write its outputs (also
+    after Ctrl-C: what ran, marked ``interrupted``, exit 130), print the summary."""
+    from anchorwbc.run_progress import RunProgress  # noqa: PLC0415
+
+    progress = RunProgress(seconds, args.command, enabled=not args.no_progress)
+    t0 = time.perf_counter()
+    try:
+        run = run_fn(tree, media=_media(args), on_step=progress)
+    except KeyboardInterrupt:
+        progress.close()
+        print("anchorwbc: interrupted before the first control step; nothing written",
+              file=sys.stderr)
+        return 130
+    progress.close()
+    wall = time.perf_counter() - t0
+    paths = write_outputs(run, args.out)
+    print(json.dumps(run.summary, indent=2))
+    interrupted = run.summary.get("interrupted", False)
+    print(f"wall time {wall:.1f} s for {run.summary['duration_s']:.1f} s simulated"
+          f"{' (interrupted)' if interrupted else ''}; wrote "
+          f"{', '.join(str(p) for p in paths.values())}", file=sys.stderr)
+    if interrupted:
+        return 130
+    return 1 if (args.fail_on_fall and run.summary["fell"]) else 0
+
+
+def cmd_stand(args: argparse.Namespace) -> int:
+    from anchorwbc.scenarios.stand import run_stand, write_outputs  # noqa: PLC0415
+
+    tree = resolve_tree(args, "stand")
+    _check_outputs(args, tree)
+    name, _ = tree.only_controller()
+    opts = tree.scenario
+    print(f"anchorwbc stand: {name} controller, {opts.seconds:g} s, reference "
+          f"{opts.reference}, target {opts.target and list(opts.target)} m (feet frame)",
+          file=sys.stderr)
+    return _run_and_report(run_stand, tree, write_outputs, args, opts.seconds)
+
+
+def cmd_walk(args: argparse.Namespace) -> int:
+    from anchorwbc.scenarios.walk import check_walk, run_walk, write_outputs  # noqa: PLC0415
+
+    tree = resolve_tree(args, "walk")
+    name, _ = tree.only_controller()
+    gait, opts = tree.gait, tree.scenario
+    plan = check_walk(tree)  # plan errors before anything
+    if args.export_plan:
+        return _export_plan(tree, args.export_plan)
+    _check_outputs(args, tree)
+    if opts.plan_file:
+        print(f"anchorwbc walk: {name} controller, plan {opts.plan_file} ({plan.n_steps} "
+              f"steps), CoM height {gait.com_height} m", file=sys.stderr)
+    else:
+        print(f"anchorwbc walk: {name} controller, {gait.n_steps} steps of "
+              f"{gait.step_length} m, CoM height {gait.com_height} m", file=sys.stderr)
+    seconds = opts.seconds if opts.seconds is not None else float(plan.t_end)
+    return _run_and_report(run_walk, tree, write_outputs, args, seconds)
+
+
+def _export_plan(tree, path: str) -> int:
+    from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import export_plan  # noqa: PLC0415
+
+    check_output_file(path, flag="--export-plan")
+    plan = export_plan(tree, path)
+    print(f"wrote {path}: {plan.n_steps} steps, {plan.t_end:g} s (walk it with --plan {path})",
+          file=sys.stderr)
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from anchorwbc.bench import format_report, run_bench  # noqa: PLC0415
+    from anchorwbc.config import strict_json  # noqa: PLC0415
+    from anchorwbc.peers import PeerUnavailable  # noqa: PLC0415
+
+    tree = resolve_tree(args, "bench")
+    if args.json:
+        from anchorwbc.outputs import check_output_file  # noqa: PLC0415
+
+        check_output_file(args.json, flag="--json")
+    opts = tree.scenario
+    rates = "/".join(f"{c.control_rate:g}" for c in tree.controllers.values())
+    print(f"anchorwbc bench: {', '.join(tree.controller_names)} at {rates} Hz, "
+          f"{opts.warmup:g} s warm-up + {opts.seconds:g} s measured each"
+          + (f", peer {args.peer}" if args.peer else ""), file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        result = run_bench(tree, peer=args.peer,
+                           progress=lambda msg: print(f"  {msg}", file=sys.stderr))
+    except PeerUnavailable as exc:
+        print(f"anchorwbc: error: {exc}", file=sys.stderr)
+        return 2
+    print(format_report(result))
+    if args.json:
+        from pathlib import Path  # noqa: PLC0415
+
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(strict_json(result), indent=2, allow_nan=False) + "\n",
+                        encoding="utf-8")
+        print(f"wrote {path}", file=sys.stderr)
+    print(f"wall time {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
+def cmd_config_show(args: argparse.Namespace) -> int:
+    from anchorwbc.config import COMMANDS, ConfigError  # noqa: PLC0415
+
+    command, scenario = args.target_command, args.scenario
+    if command not in COMMANDS:
+        from anchorwbc.experiments.scenarios import scenario_names  # noqa: PLC0415
+
+        if command not in scenario_names():
+            raise ConfigError(f"config show {command}: unknown command; choose one of "
+                              f"{', '.join(COMMANDS)} or a campaign scenario "
+                              f"({', '.join(scenario_names())})")
+        command, scenario = "campaign", command
+    aliases = {"stand": STAND_ALIASES, "walk": WALK_ALIASES, "bench": BENCH_ALIASES}
+    args.aliases = aliases.get(command, [])
+    if command in ("stand", "walk"):
+        args.aliases = [*args.aliases, *controller_flag_aliases()]
+    args.scenario = scenario
+    if command in ("campaign", "bench", "reproduce") and not args.controllers:
+        args.controllers = ",".join(default_controllers(command))
+    sys.stdout.write(resolve_tree(args, command).to_yaml())
+    return 0
