@@ -28,143 +28,39 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import hashlib
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import yaml
-from pydantic import TypeAdapter, ValidationError
+from pydantic import ValidationError
 
-SECTIONS = ("robot", "world", "gait", "estimator", "scenario", "controllers")
+from anchorwbc.config.layers import (  # noqa: F401 - re-exported
+    load_config_file,
+    merge,
+    parse_set,
+    set_path,
+    sets_layer,
+)
+from anchorwbc.config.run_config import (  # noqa: F401 - re-exported
+    SECTIONS,
+    ConfigError,
+    Layer,
+    RunConfig,
+    _adapter,
+    dump,
+    dump_raw,
+    strict_json,
+)
+
 BUILTIN_ROBOTS = ("valkyrie", "talos", "g1")  # anchorwbc.robots.registry.BUILTIN_ROBOTS
+
+
+
 RATE_TOLERANCE = 1e-9  # relative tolerance of "world rate = k × control rate"
 
 
-class ConfigError(ValueError):
-    """An invalid configuration: the message is one line naming the path and the problem."""
 
-
-@dataclass(frozen=True)
-class Layer:
-    """A partial tree and where it came from (for error messages)."""
-
-    source: str
-    values: Mapping[str, Any]
-
-
-@dataclass
-class RunConfig:
-    """A resolved, validated configuration tree (see the module docstring)."""
-
-    scenario: Any
-    controllers: dict[str, Any]
-    robot: str = "valkyrie"
-    world: Any = None
-    gait: Any = None
-    estimator: Any = None
-    command: str = ""
-
-    def __post_init__(self) -> None:
-        from anchorwbc.estimation import EstimatorConfig  # noqa: PLC0415
-        from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
-        from anchorwbc.world import WorldConfig  # noqa: PLC0415
-
-        self.world = WorldConfig() if self.world is None else self.world
-        self.gait = GaitParams() if self.gait is None else self.gait
-        self.estimator = EstimatorConfig() if self.estimator is None else self.estimator
-
-    @property
-    def controller_names(self) -> tuple[str, ...]:
-        return tuple(self.controllers)
-
-    def only_controller(self) -> tuple[str, Any]:
-        """``(name, config)`` of the single controller of a stand/walk run."""
-        if len(self.controllers) != 1:
-            raise ConfigError(f"this run needs exactly one controller, the tree has "
-                              f"{sorted(self.controllers) or 'none'}")
-        return next(iter(self.controllers.items()))
-
-    def for_controller(self, name: str) -> RunConfig:
-        """The same tree with only controller ``name`` (one trial of a campaign)."""
-        return dataclasses.replace(self, controllers={name: self.controllers[name]})
-
-    def to_dict(self) -> dict[str, Any]:
-        """The tree as plain JSON-ready data (lists, not tuples; no NaN), in section order."""
-        return {
-            "robot": self.robot,
-            "world": dump(self.world),
-            "gait": dump(self.gait),
-            "estimator": dump(self.estimator),
-            "scenario": dump(self.scenario),
-            "controllers": {name: dump(cfg) for name, cfg in sorted(self.controllers.items())},
-        }
-
-    def to_yaml(self) -> str:
-        """The tree as YAML: mappings in block style, lists of numbers inline."""
-        return yaml.dump(self.to_dict(), Dumper=_TreeDumper, sort_keys=False,
-                         allow_unicode=True)
-
-    def digest(self) -> str:
-        """Short hash of the tree (canonical JSON)."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:12]
-
-
-class _TreeDumper(yaml.SafeDumper):
-    """Block mappings; lists of scalars on one line (``solref: [0.005, 1.0]``)."""
-
-
-def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
-    flow = all(not isinstance(v, dict | list) for v in data)
-    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
-
-
-_TreeDumper.add_representer(list, _represent_list)
-
-
-# ------------------------------------------------------------------------------- data
-_ADAPTERS: dict[type, TypeAdapter] = {}
-
-
-def _adapter(cls: type) -> TypeAdapter:
-    if cls not in _ADAPTERS:
-        _ADAPTERS[cls] = TypeAdapter(cls)
-    return _ADAPTERS[cls]
-
-
-def dump(obj: Any) -> Any:
-    """A section (dataclass) as JSON-ready data; non-finite floats become None."""
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return strict_json(_adapter(type(obj)).dump_python(obj, mode="json"))
-    return strict_json(obj)
-
-
-def strict_json(obj: Any) -> Any:
-    """``obj`` with tuples as lists, NumPy scalars as Python numbers and NaN/inf as None, so
-    that ``json.dumps(..., allow_nan=False)`` accepts it."""
-    if isinstance(obj, Mapping):
-        return {str(k): strict_json(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [strict_json(v) for v in obj]
-    if hasattr(obj, "item") and not isinstance(obj, str | bytes):
-        try:
-            obj = obj.item()
-        except (ValueError, TypeError):
-            return strict_json(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def defaults_dict(cls: type) -> dict[str, Any]:
-    """The default instance of a section dataclass as plain data (the schema's shape)."""
-    return _adapter(cls).dump_python(cls(), mode="python")
-
-
-# ------------------------------------------------------------------------------- schema
 @dataclass(frozen=True)
 class Schema:
     """What a command's tree holds: one dataclass per section, one per run controller."""
@@ -179,6 +75,7 @@ class Schema:
         if section == "scenario":
             return self.scenario
         return self.sections.get(section)
+
 
 
 def make_schema(command: str, scenario: type, controllers: Sequence[str]) -> Schema:
@@ -199,13 +96,16 @@ def make_schema(command: str, scenario: type, controllers: Sequence[str]) -> Sch
                   {"world": WorldConfig, "gait": GaitParams, "estimator": EstimatorConfig})
 
 
+
 def _suggest(word: str, candidates: Sequence[str]) -> str:
     match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
     return f" (did you mean {match[0]!r}?)" if match else ""
 
 
+
 def _is_node(value: Any) -> bool:
     return dataclasses.is_dataclass(value) and not isinstance(value, type)
+
 
 
 def _check_paths(values: Mapping[str, Any], default: Any, prefix: str, source: str) -> None:
@@ -225,6 +125,7 @@ def _check_paths(values: Mapping[str, Any], default: Any, prefix: str, source: s
             _check_paths(value, sub, path, source)
 
 
+
 def check_layer(schema: Schema, layer: Layer) -> None:
     """Every path of ``layer`` must exist in ``schema`` (see :func:`_check_paths`)."""
     values = layer.values
@@ -240,6 +141,7 @@ def check_layer(schema: Schema, layer: Layer) -> None:
             _check_controllers(schema, value, layer.source)
             continue
         _check_paths(value, schema.node(key)(), key, layer.source)
+
 
 
 def _check_controllers(schema: Schema, values: Any, source: str) -> None:
@@ -258,83 +160,11 @@ def _check_controllers(schema: Schema, values: Any, source: str) -> None:
         _check_paths(sub, schema.controllers[name](), f"controllers.{name}", source)
 
 
-# ------------------------------------------------------------------------------- merging
-def merge(base: dict[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
-    """Deep merge of ``values`` into a copy of ``base`` (mappings merge, the rest replaces)."""
-    out = dict(base)
-    for key, value in values.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = merge(dict(out[key]), value)
-        else:
-            out[key] = value
-    return out
 
-
-def set_path(tree: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
-    """A nested dict with ``value`` at the dotted ``path`` merged into ``tree``."""
-    keys = path.split(".")
-    nested: Any = value
-    for key in reversed(keys):
-        nested = {key: nested}
-    return merge(tree, nested)
-
-
-def parse_set(item: str) -> tuple[str, Any]:
-    """``"a.b=VALUE"`` -> ``("a.b", value)``; the value is parsed as a YAML scalar or list
-    (``400`` -> 400, ``[700, 900]`` -> [700, 900], ``pelvis`` -> "pelvis")."""
-    path, sep, raw = item.partition("=")
-    path = path.strip()
-    if not sep or not path:
-        raise ConfigError(f"--set {item!r}: expected PATH=VALUE, e.g. world.friction=0.4")
-    if any(not part for part in path.split(".")):
-        raise ConfigError(f"--set {item!r}: {path!r} is not a dotted path")
-    try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError as exc:
-        first = str(exc).strip().splitlines()[0]
-        raise ConfigError(f"--set {item!r}: the value is not valid YAML ({first})") from None
-    return path, value
-
-
-def sets_layer(items: Sequence[str], bare_section: str | None = None,
-               source: str = "--set") -> Layer:
-    """A layer from ``--set`` items.  With ``bare_section``, a path whose first part is not a
-    section is read inside that section (``force_range=...`` = ``scenario.force_range``)."""
-    tree: dict[str, Any] = {}
-    for item in items:
-        path, value = parse_set(item)
-        if bare_section and path.split(".")[0] not in SECTIONS:
-            path = f"{bare_section}.{path}"
-        tree = set_path(tree, path, value)
-    return Layer(source, tree)
-
-
-def load_config_file(path: str) -> Layer:
-    """A layer from a YAML file (a partial tree)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            values = yaml.safe_load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"--config {path}: no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"--config {path}: is a directory, not a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"--config {path}: cannot read ({exc})") from None
-    except yaml.YAMLError as exc:
-        first = str(exc).strip().splitlines()[0]
-        raise ConfigError(f"--config {path}: not valid YAML ({first})") from None
-    if values is None:
-        values = {}
-    if not isinstance(values, Mapping):
-        raise ConfigError(f"--config {path}: expected a mapping of sections "
-                          f"({', '.join(SECTIONS)}), got {type(values).__name__}")
-    return Layer(f"--config {path}", values)
-
-
-# ------------------------------------------------------------------------------- validation
 def _show(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
 
 
 def _build(cls: type, values: Mapping[str, Any], prefix: str) -> Any:
@@ -357,6 +187,7 @@ def _build(cls: type, values: Mapping[str, Any], prefix: str) -> Any:
     return obj
 
 
+
 def _non_finite(value: Any) -> bool:
     """A float (or a string pydantic would read as one) that is NaN or infinite."""
     if isinstance(value, str):
@@ -366,9 +197,6 @@ def _non_finite(value: Any) -> bool:
             return False
     return isinstance(value, float) and not math.isfinite(value)
 
-
-def dump_raw(obj: Any) -> Any:
-    return _adapter(type(obj)).dump_python(obj, mode="python")
 
 
 def _check_finite(value: Any, path: str) -> None:
@@ -383,6 +211,7 @@ def _check_finite(value: Any, path: str) -> None:
         raise ConfigError(f"{path} = {value}: must be a finite number")
 
 
+
 def check_robot(value: Any) -> str:
     """``robot``: a built-in name, or the path of a robot spec (``.yaml``/``.yml``)."""
     if isinstance(value, str) and value.endswith((".yaml", ".yml")):
@@ -392,6 +221,7 @@ def check_robot(value: Any) -> str:
                           f"{_suggest(str(value), BUILTIN_ROBOTS)}; built-in robots: "
                           f"{', '.join(BUILTIN_ROBOTS)}, or the path of a robot spec (.yaml)")
     return value
+
 
 
 def _check_duration(cfg: RunConfig) -> None:
@@ -404,6 +234,7 @@ def _check_duration(cfg: RunConfig) -> None:
         if seconds < period * (1.0 - RATE_TOLERANCE):
             raise ConfigError(f"scenario.seconds = {seconds:g}: shorter than one control "
                               f"period of controllers.{name} ({period:g} s)")
+
 
 
 def _check_robot_names(cfg: RunConfig) -> None:
@@ -422,6 +253,7 @@ def _check_robot_names(cfg: RunConfig) -> None:
                               f"{_suggest(name, list(links))}")
 
 
+
 def _check_rates(cfg: RunConfig) -> None:
     """The world steps an integer number of times per control period (zero-order hold)."""
     world_rate = float(cfg.world.rate)
@@ -436,6 +268,7 @@ def _check_rates(cfg: RunConfig) -> None:
             raise ConfigError(f"controllers.{name}.control_rate = {rate:g}: world.rate = "
                               f"{world_rate:g} Hz must be an integer multiple of it (e.g. "
                               f"{multiples} Hz)")
+
 
 
 def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
@@ -461,6 +294,7 @@ def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
     _check_duration(cfg)
     _check_robot_names(cfg)
     return cfg
+
 
 
 def from_dict(schema: Schema, data: Mapping[str, Any]) -> RunConfig:

@@ -1,0 +1,147 @@
+"""The resolved configuration tree (:class:`RunConfig`), its layers and errors, and its
+serialisation: JSON-ready data without NaN, YAML for ``config show``, a digest."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+from pydantic import TypeAdapter
+
+SECTIONS = ("robot", "world", "gait", "estimator", "scenario", "controllers")
+
+
+
+class ConfigError(ValueError):
+    """An invalid configuration: the message is one line naming the path and the problem."""
+
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A partial tree and where it came from (for error messages)."""
+
+    source: str
+    values: Mapping[str, Any]
+
+
+
+@dataclass
+class RunConfig:
+    """A resolved, validated configuration tree (see the module docstring)."""
+
+    scenario: Any
+    controllers: dict[str, Any]
+    robot: str = "valkyrie"
+    world: Any = None
+    gait: Any = None
+    estimator: Any = None
+    command: str = ""
+
+    def __post_init__(self) -> None:
+        from anchorwbc.estimation import EstimatorConfig  # noqa: PLC0415
+        from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
+        from anchorwbc.world import WorldConfig  # noqa: PLC0415
+
+        self.world = WorldConfig() if self.world is None else self.world
+        self.gait = GaitParams() if self.gait is None else self.gait
+        self.estimator = EstimatorConfig() if self.estimator is None else self.estimator
+
+    @property
+    def controller_names(self) -> tuple[str, ...]:
+        return tuple(self.controllers)
+
+    def only_controller(self) -> tuple[str, Any]:
+        """``(name, config)`` of the single controller of a stand/walk run."""
+        if len(self.controllers) != 1:
+            raise ConfigError(f"this run needs exactly one controller, the tree has "
+                              f"{sorted(self.controllers) or 'none'}")
+        return next(iter(self.controllers.items()))
+
+    def for_controller(self, name: str) -> RunConfig:
+        """The same tree with only controller ``name`` (one trial of a campaign)."""
+        return dataclasses.replace(self, controllers={name: self.controllers[name]})
+
+    def to_dict(self) -> dict[str, Any]:
+        """The tree as plain JSON-ready data (lists, not tuples; no NaN), in section order."""
+        return {
+            "robot": self.robot,
+            "world": dump(self.world),
+            "gait": dump(self.gait),
+            "estimator": dump(self.estimator),
+            "scenario": dump(self.scenario),
+            "controllers": {name: dump(cfg) for name, cfg in sorted(self.controllers.items())},
+        }
+
+    def to_yaml(self) -> str:
+        """The tree as YAML: mappings in block style, lists of numbers inline."""
+        return yaml.dump(self.to_dict(), Dumper=_TreeDumper, sort_keys=False,
+                         allow_unicode=True)
+
+    def digest(self) -> str:
+        """Short hash of the tree (canonical JSON)."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+
+class _TreeDumper(yaml.SafeDumper):
+    """Block mappings; lists of scalars on one line (``solref: [0.005, 1.0]``)."""
+
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+    flow = all(not isinstance(v, dict | list) for v in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+
+_TreeDumper.add_representer(list, _represent_list)
+
+
+
+_ADAPTERS: dict[type, TypeAdapter] = {}
+
+
+
+def _adapter(cls: type) -> TypeAdapter:
+    if cls not in _ADAPTERS:
+        _ADAPTERS[cls] = TypeAdapter(cls)
+    return _ADAPTERS[cls]
+
+
+
+def dump(obj: Any) -> Any:
+    """A section (dataclass) as JSON-ready data; non-finite floats become None."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return strict_json(_adapter(type(obj)).dump_python(obj, mode="json"))
+    return strict_json(obj)
+
+
+
+def strict_json(obj: Any) -> Any:
+    """``obj`` with tuples as lists, NumPy scalars as Python numbers and NaN/inf as None, so
+    that ``json.dumps(..., allow_nan=False)`` accepts it."""
+    if isinstance(obj, Mapping):
+        return {str(k): strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [strict_json(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, str | bytes):
+        try:
+            obj = obj.item()
+        except (ValueError, TypeError):
+            return strict_json(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+
+def dump_raw(obj: Any) -> Any:
+    return _adapter(type(obj)).dump_python(obj, mode="python")
