@@ -77,11 +77,14 @@ class WorldConfig:
 
 @dataclass(frozen=True)
 class FootContact:
-    """Contact state of one foot as read from the simulator."""
+    """Contact state of one foot as read from the simulator, with the sole frame's pose by
+    forward kinematics of q (position [m] and yaw [rad]) when the foot is in contact."""
 
     in_contact: bool
     num_points: int
     normal_force: float  # N, sum over the foot's contact points
+    sole_position: np.ndarray | None = None  # m, world frame (feet in contact only)
+    sole_yaw: float | None = None  # rad, heading of the sole frame (feet in contact only)
 
 
 @dataclass(frozen=True)
@@ -181,8 +184,16 @@ class World:
                 if g1 in gids or g2 in gids:
                     count += 1
                     force += efc_force.item(adr) if adr >= 0 else 0.0
-            out[side] = FootContact(count > 0, count, force)
+            out[side] = self._contact(side, count, force)
         return out
+
+    def _contact(self, side: str, count: int, force: float) -> FootContact:
+        if not count:
+            return FootContact(False, 0, force)
+        sid = self._sole_site[side]
+        rot = self.data.site_xmat[sid]  # row-major 3x3: R[1,0] = [3], R[0,0] = [0]
+        return FootContact(True, count, force, self.data.site_xpos[sid].copy(),
+                           float(np.arctan2(rot[3], rot[0])))
 
     def _foot_contacts_decoded(self) -> dict[str, FootContact]:
         """:meth:`foot_contacts` with :func:`mujoco.mj_contactForce` (pyramidal cones)."""
@@ -195,7 +206,7 @@ class World:
                     mujoco.mj_contactForce(self.model, self.data, i, self._force6)
                     count += 1
                     force += float(self._force6[0])
-            out[side] = FootContact(count > 0, count, force)
+            out[side] = self._contact(side, count, force)
         return out
 
     def non_foot_ground_contacts(self) -> list[str]:

@@ -30,6 +30,7 @@ from anchorwbc.config.types import Positive
 from anchorwbc.controllers import ControlReference, make_controller
 from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
+from anchorwbc.planning.reference import min_jerk
 from anchorwbc.recorder import Recorder
 from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
@@ -65,12 +66,6 @@ def stand_tree(options: StandOptions | None = None, controller: str = "proposed"
     ccfg = controller_config if controller_config is not None else config_class(controller)()
     return RunConfig(scenario=options or StandOptions(), controllers={controller: ccfg},
                      world=world, command="stand")
-
-
-def min_jerk(s: float) -> tuple[float, float]:
-    """Minimum-jerk profile and its derivative at s ∈ [0, 1] (clamped outside)."""
-    s = min(max(s, 0.0), 1.0)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5, 30 * s**2 - 60 * s**3 + 30 * s**4
 
 
 class StandReference:

@@ -19,7 +19,6 @@ code), width 0.276 m, 1.0 s single and 1.0 s double support, swing apex 0.10 m, 
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -28,21 +27,19 @@ import numpy as np
 from anchorwbc.audit import certificate_audit, theorem1_assumptions
 from anchorwbc.config.tree import RunConfig, strict_json
 from anchorwbc.config.types import NonNegative, Positive, PositiveInt
-from anchorwbc.controllers import ControlReference, make_controller
+from anchorwbc.controllers import make_controller
 from anchorwbc.controllers.base import Controller
 from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.planning.footsteps import FootGeometry, FootstepPlan, curved_plan, load_plan
-from anchorwbc.planning.gait import GaitSchedule, GaitSegment
+from anchorwbc.planning.gait import GaitSchedule
 from anchorwbc.planning.lip_plan import LipPlan, plan_lip
-from anchorwbc.planning.swing import SwingTrajectory
-from anchorwbc.qp.context import SwingTarget
+from anchorwbc.planning.reference import WalkReference
 from anchorwbc.recorder import Recorder
 from anchorwbc.robots import Robot, load_robot
 from anchorwbc.robots.description import SIDES
-from anchorwbc.scenarios.stand import min_jerk
 from anchorwbc.simulation import RunResult, run_closed_loop
-from anchorwbc.world import RobotState, World, WorldConfig
+from anchorwbc.world import World, WorldConfig
 
 
 @dataclass(frozen=True)
@@ -98,120 +95,6 @@ def walk_tree(options: WalkOptions | None = None, controller: str = "proposed",
     ccfg = controller_config if controller_config is not None else config_class(controller)()
     return RunConfig(scenario=options or WalkOptions(), controllers={controller: ccfg},
                      gait=gait, world=world, command="walk")
-
-
-def _rz(yaw: float) -> np.ndarray:
-    """(3, 3) rotation about z by ``yaw`` [rad]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]).reshape(3, 3)
-
-
-class _YawRotation:
-    """:func:`_rz` remembering the last yaw (a swing's yaw is constant when it does not
-    turn)."""
-
-    def __init__(self) -> None:
-        self._yaw = math.nan  # rad; NaN: nothing cached
-        self._rot = np.eye(3)
-
-    def __call__(self, yaw: float) -> np.ndarray:
-        """A fresh (3, 3) array equal to ``_rz(yaw)``."""
-        # same yaw, including the sign of zero (so the matrix is bit-identical)
-        if not (yaw == self._yaw and math.copysign(1.0, yaw) == math.copysign(1.0, self._yaw)):
-            self._yaw, self._rot = yaw, _rz(yaw)
-        return self._rot.copy()
-
-
-def _mean(values: list[float]) -> float:
-    """Arithmetic mean, summed left to right like ``np.mean`` of a short list."""
-    total = values[0]
-    for x in values[1:]:
-        total += x
-    return total / len(values)
-
-
-class WalkReference:
-    """Turns the gait schedule and LIP plan into per-step controller references.
-
-    Per call: the LIP sample (``p_lip``, ``v_lip``, ``a_lip`` [m, m/s, m/s²]; z blended from
-    the start CoM height to the plan's over ``ramp_s`` [s] by a minimum-jerk profile), the
-    stance feet and their loads, the swing target and the torso rotation (about z by the
-    mean stance-foot yaw).  The gait's discrete state comes from its cached
-    :class:`~anchorwbc.planning.gait.GaitSegment`; every returned array is a fresh one."""
-
-    def __init__(self, gait: GaitSchedule, lip: LipPlan, z_start: float, ramp_s: float,
-                 world: World | None = None, control_dt: float = 0.0):
-        self.gait, self.lip, self.world = gait, lip, world
-        self.control_dt = control_dt
-        self.z_offset = float(z_start - lip.p[0, 2])  # m
-        self.ramp_s = max(ramp_s, 1e-6)
-        self._ramp_done = min_jerk(1.0)  # (s, ds/dτ) once the height blend is over
-        self._swing_rot = _YawRotation()
-        self._torso_segment: GaitSegment | None = None  # segment of self._torso_matrix
-        self._torso_matrix = np.eye(3)
-
-    def __call__(self, t: float, state: RobotState) -> ControlReference:
-        gait = self.gait
-        if gait.early_touchdown and self.world is not None:
-            self._report_contacts(t, state)
-        seg = gait.segment(t)
-        p, v, a = self._lip_sample(t)
-        targets = {}
-        if seg.swing is not None and seg.swing_trajectory is not None:
-            targets[seg.swing] = self._swing_target(seg.swing_trajectory, t)
-        return ControlReference(p_lip=np.array(p), v_lip=np.array(v), a_lip=np.array(a),
-                                stance=seg.stance, swing=targets, load=self._loads(t, seg),
-                                torso_rot=self._torso_rotation(seg))
-
-    def _report_contacts(self, t: float, state: RobotState) -> None:
-        """Early touchdown: pass the measured foot contacts (and sole poses) to the gait."""
-        assert self.world is not None
-        for side in SIDES:
-            if state.feet[side].in_contact:
-                pos, rot = self.world.sole_pose(side)
-                self.gait.report_contact(t, side, True, position=pos,
-                                         yaw=float(np.arctan2(rot[1, 0], rot[0, 0])))
-
-    def _lip_sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
-        """LIP (p, v, a) at t [s] with the initial minimum-jerk height blend on z."""
-        p, v, a = self.lip.sample_lists(t)
-        tau = t / self.ramp_s
-        s, ds = self._ramp_done if tau >= 1.0 else min_jerk(tau)  # min_jerk clamps τ
-        p[2] += self.z_offset * (1.0 - s)
-        v[2] -= self.z_offset * ds / self.ramp_s
-        return p, v, a
-
-    def _swing_target(self, traj: SwingTrajectory, t: float) -> SwingTarget:
-        """Desired sole motion of a swing at t [s]."""
-        sm = traj.sample(t)
-        return SwingTarget(pos=sm.pos, vel=sm.vel, acc=sm.acc, rot=self._swing_rot(sm.yaw),
-                           ang_vel=np.array([0.0, 0.0, sm.yaw_rate]),
-                           ang_acc=np.array([0.0, 0.0, sm.yaw_acc]))
-
-    def _loads(self, t: float, seg: GaitSegment) -> dict[str, float]:
-        """Contact weight per stance foot.  In double support it looks one control period
-        ahead: the torques are held for that period, so a foot about to lift off is
-        already unloaded when it is released."""
-        weight = self.gait.foothold_weight
-        if not (self.control_dt and seg.swing is None):
-            return {side: float(weight(hold, t))
-                    for side, hold in zip(seg.stance, seg.footholds, strict=True)}
-        t_ahead = t + self.control_dt
-        ahead = self.gait.segment(t_ahead)
-        holds_ahead = dict(zip(ahead.stance, ahead.footholds, strict=True))
-        load = {}
-        for side, hold in zip(seg.stance, seg.footholds, strict=True):
-            hold_ahead = holds_ahead.get(side)
-            w_ahead = 0.0 if hold_ahead is None else weight(hold_ahead, t_ahead)
-            load[side] = float(min(weight(hold, t), w_ahead))
-        return load
-
-    def _torso_rotation(self, seg: GaitSegment) -> np.ndarray:
-        """(3, 3) rotation about z by the mean yaw of the stance footholds (fresh copy)."""
-        if seg is not self._torso_segment:
-            self._torso_segment = seg
-            self._torso_matrix = _rz(_mean([h.yaw for h in seg.footholds] or [0.0]))
-        return self._torso_matrix.copy()
 
 
 @dataclass
@@ -307,7 +190,7 @@ def build_walk(config: RunConfig, visual: bool = False) -> WalkSetup:
     lip = plan_lip(plan, height=g.com_height, start_xy=world.com()[0:2])
     gait = GaitSchedule(plan, apex_height=g.apex_height, blend_time=g.blend_time,
                         early_touchdown=options.early_touchdown)
-    reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support, world,
+    reference = WalkReference(gait, lip, world.com()[2], g.initial_double_support,
                               controller.control_dt)
     return WalkSetup(world, controller, plan, lip, gait, reference)
 
