@@ -1,0 +1,174 @@
+"""Schema of the result store: tables, columns, versions and migrations.
+
+Schema versions and migration
+-----------------------------
+The schema version is ``PRAGMA user_version`` (:data:`SCHEMA_VERSION`):
+
+* 0 -- an empty database (no tables): a writer creates the current schema.
+* 1 -- ``campaigns`` and ``trials`` with the columns of :data:`CAMPAIGN_COLUMNS` and
+  :data:`TRIAL_COLUMNS` (the first released layout).
+* 2 -- adds the ``claims`` table (:data:`CLAIM_COLUMNS`) for concurrent campaigns.
+
+Opening a store *for writing* runs the steps of :data:`MIGRATIONS` from the stored version up
+to :data:`SCHEMA_VERSION`, all in one transaction (a failure leaves the file as it was). A
+read-only open accepts any version from :data:`OLDEST_SCHEMA_VERSION` to
+:data:`SCHEMA_VERSION` as is. A newer version is refused (upgrade anchorwbc). To change the
+schema: bump :data:`SCHEMA_VERSION`, add the step ``old -> old + 1`` to :data:`MIGRATIONS`
+(``CREATE TABLE``/``ALTER TABLE ... ADD COLUMN`` with a default, never dropping data) and
+teach :func:`_schema_problem` the new version's required tables; docs/reliability.md keeps
+the same list.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Callable, Iterable, Mapping
+
+__all__ = [
+    "CAMPAIGN_COLUMNS",
+    "CLAIM_COLUMNS",
+    "MIGRATIONS",
+    "OLDEST_SCHEMA_VERSION",
+    "SCHEMA_VERSION",
+    "TRIAL_COLUMNS",
+]
+
+SCHEMA_VERSION = 2
+OLDEST_SCHEMA_VERSION = 1
+
+#: Column name -> SQL declaration of the ``campaigns`` table.
+CAMPAIGN_COLUMNS: dict[str, str] = {
+    "campaign_id": "TEXT PRIMARY KEY",
+    "scenario": "TEXT NOT NULL",
+    "seed": "INTEGER NOT NULL",
+    "n_trials": "INTEGER NOT NULL",
+    "controllers": "TEXT NOT NULL",
+    "config_json": "TEXT NOT NULL",
+    "git_revision": "TEXT",
+    "versions_json": "TEXT",
+    "created_utc": "TEXT NOT NULL",
+    "machine_json": "TEXT",
+}
+
+#: Column name -> SQL declaration of the ``trials`` table.
+TRIAL_COLUMNS: dict[str, str] = {
+    "id": "INTEGER PRIMARY KEY AUTOINCREMENT",
+    "campaign_id": "TEXT NOT NULL REFERENCES campaigns(campaign_id)",
+    "scenario": "TEXT NOT NULL",
+    "controller": "TEXT NOT NULL",
+    "trial": "INTEGER NOT NULL",
+    "seed": "INTEGER NOT NULL",
+    "disturbance_json": "TEXT",
+    "success": "INTEGER NOT NULL CHECK (success IN (0, 1))",
+    "failure_reason": "TEXT",
+    "fall_time_s": "REAL",
+    "energy_tau2": "REAL",
+    "max_com_error_m": "REAL",
+    "max_output_error_m": "REAL",
+    "epsilon_estimate_m": "REAL",
+    "solve_time_median_us": "REAL",
+    "solve_time_max_us": "REAL",
+    "wall_time_s": "REAL",
+    # certificate audit (anchorwbc.audit; NULL for controllers without p_int)
+    "p_int_positive_fraction": "REAL",
+    "p_int_max_w": "REAL",
+    "p_int_positive_integral_j": "REAL",
+    "corollary1_worst_violation_j": "REAL",
+    "corollary1_worst_interval_violation_j": "REAL",
+    "theorem1_violations": "INTEGER",
+    "output_error_over_epsilon_max": "REAL",
+    "passivity_relaxed_steps": "INTEGER",
+    "passivity_slack_max_w": "REAL",
+    "error": "TEXT",
+    "extra_json": "TEXT",
+    "finished_utc": "TEXT NOT NULL",
+}
+
+#: Column name -> SQL declaration of the ``claims`` table (schema version 2): one row per
+#: trial being run, by whom, and until when the lease holds without a renewal.
+CLAIM_COLUMNS: dict[str, str] = {
+    "campaign_id": "TEXT NOT NULL",
+    "controller": "TEXT NOT NULL",
+    "trial": "INTEGER NOT NULL",
+    "owner": "TEXT NOT NULL",
+    "host": "TEXT NOT NULL",
+    "pid": "INTEGER NOT NULL",
+    "pid_started": "REAL",
+    "lease_until": "REAL NOT NULL",
+}
+
+_TRIAL_KEY = ("campaign_id", "controller", "trial")
+
+
+def _create_table_sql(table: str, columns: Mapping[str, str], constraints: Iterable[str]) -> str:
+    parts = [f"{name} {decl}" for name, decl in columns.items()] + list(constraints)
+    return f"CREATE TABLE IF NOT EXISTS {table} ({', '.join(parts)})"
+
+
+def _create_v1(conn: sqlite3.Connection) -> int:
+    """Schema version 1 in an empty database: ``campaigns`` and ``trials``."""
+    conn.execute(_create_table_sql("campaigns", CAMPAIGN_COLUMNS, ()))
+    unique = f"UNIQUE ({', '.join(_TRIAL_KEY)})"
+    conn.execute(_create_table_sql("trials", TRIAL_COLUMNS, (unique,)))
+    conn.execute("CREATE INDEX IF NOT EXISTS trials_scenario ON trials (scenario, campaign_id)")
+    conn.execute("PRAGMA user_version=1")
+    return 1
+
+
+def _add_claims(conn: sqlite3.Connection) -> None:
+    """Migration 1 -> 2: the ``claims`` table of concurrent campaigns."""
+    key = f"PRIMARY KEY ({', '.join(_TRIAL_KEY)})"
+    conn.execute(_create_table_sql("claims", CLAIM_COLUMNS, (key,)))
+
+
+#: ``version -> step`` upgrading a store from ``version`` to ``version + 1`` (in the open
+#: transaction; the caller then sets ``PRAGMA user_version``).
+MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {1: _add_claims}
+
+#: Tables (with their required columns) of each schema version.
+_SCHEMA_TABLES: dict[int, dict[str, Mapping[str, str]]] = {
+    1: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS},
+    2: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS, "claims": CLAIM_COLUMNS},
+}
+
+
+def _user_version(conn: sqlite3.Connection) -> int:
+    return int(conn.execute("PRAGMA user_version").fetchone()[0])
+
+
+def _tables(conn: sqlite3.Connection) -> set[str]:
+    rows = conn.execute(
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
+    )
+    return {str(row[0]) for row in rows}
+
+
+def _names(items: Iterable[str], limit: int = 5) -> str:
+    names = sorted(items)
+    more = f" and {len(names) - limit} more" if len(names) > limit else ""
+    return ", ".join(names[:limit]) + more
+
+
+def _schema_problem(conn: sqlite3.Connection) -> str | None:
+    """Why the database is not a usable result store, or None if it is one."""
+    version, tables = _user_version(conn), _tables(conn)
+    if not tables:
+        return "empty database, not a result store (no campaigns recorded)"
+    if not {"campaigns", "trials"} & tables:
+        return f"not an anchorwbc result store (its tables: {_names(tables)})"
+    if version > SCHEMA_VERSION:
+        return (f"schema version {version} is newer than this anchorwbc's "
+                f"({SCHEMA_VERSION}); upgrade anchorwbc to use it")
+    expected = _SCHEMA_TABLES[max(version, OLDEST_SCHEMA_VERSION)]
+    for table in sorted(tables & set(expected)):
+        present = {str(row[1]) for row in conn.execute(f"PRAGMA table_info({table})")}
+        missing = [name for name in expected[table] if name not in present]
+        if missing:
+            return f"table {table} has another schema (no column {_names(missing)})"
+    absent = set(expected) - tables
+    if absent:
+        return f"not an anchorwbc result store (no {_names(absent)} table)"
+    if version < OLDEST_SCHEMA_VERSION:
+        return "not an anchorwbc result store (no schema version)"
+    return None
+
