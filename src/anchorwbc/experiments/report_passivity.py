@@ -20,18 +20,27 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from anchorwbc.audit import P_INT_TOL_W
-from anchorwbc.experiments import report as base
+from anchorwbc.experiments.report_data import CampaignData
+from anchorwbc.experiments.report_format import _fraction, _max, _median, _table, fmt_ci, fmt_p
+from anchorwbc.experiments.report_paper import (
+    NOT_RUN,
+    OURS,
+    PAPER_TABLE_I,
+    SCENARIO_ORDER,
+    STANDARD,
+)
+from anchorwbc.experiments.report_tables import _energy_cells, _noise_counts
 from anchorwbc.experiments.stats import mcnemar_exact, paired_counts, wilson_interval
 
 PASSIVE = "passive"
-THREE = (base.OURS, PASSIVE, base.STANDARD)
-AUDITED = (base.OURS, PASSIVE)
-COMPARISONS = ((PASSIVE, base.OURS), (PASSIVE, base.STANDARD))
+THREE = (OURS, PASSIVE, STANDARD)
+AUDITED = (OURS, PASSIVE)
+COMPARISONS = ((PASSIVE, OURS), (PASSIVE, STANDARD))
 
 __all__ = ["certificate_section", "passivity_sections", "three_controller_section"]
 
 
-def passivity_sections(primary: Mapping[str, base.CampaignData]) -> list[str]:
+def passivity_sections(primary: Mapping[str, CampaignData]) -> list[str]:
     """Both sections, or nothing when no campaign has the ``passive`` controller."""
     if not any(PASSIVE in camp.controllers for camp in primary.values()):
         return []
@@ -39,78 +48,78 @@ def passivity_sections(primary: Mapping[str, base.CampaignData]) -> list[str]:
 
 
 # ---------------------------------------------------------------------------- successes
-def three_controller_section(primary: Mapping[str, base.CampaignData]) -> list[str]:
+def three_controller_section(primary: Mapping[str, CampaignData]) -> list[str]:
     """Successes of the three controllers and the McNemar tests of ``passive``."""
     lines = ["## Three controllers: proposed, passive, standard", "",
              "`passive` = proposed + the row p_int ≤ 0 (exact passivity, README \"Exact "
              "passivity\"). Successes over the paired trials, 95 % Wilson intervals.", ""]
     rows = []
-    for scenario in base.SCENARIO_ORDER:
+    for scenario in SCENARIO_ORDER:
         camp = primary.get(scenario)
         if camp is None:
             continue
         rows.append((scenario, *[_success(camp, name) for name in THREE]))
-    lines += base._table(("scenario", *THREE), rows)
+    lines += _table(("scenario", *THREE), rows)
     lines += ["### Paired comparisons of passive (exact McNemar test)", ""]
     rows = []
-    for scenario in base.SCENARIO_ORDER:
+    for scenario in SCENARIO_ORDER:
         camp = primary.get(scenario)
         if camp is None:
             continue
         for a, b in COMPARISONS:
             rows.append((scenario, f"{a} vs {b}", *_paired(camp, a, b)))
-    lines += base._table(("scenario", "pair", "paired", f"only {PASSIVE}", "only other",
+    lines += _table(("scenario", "pair", "paired", f"only {PASSIVE}", "only other",
                           "both ok", "both fail", "McNemar p"), rows)
     return lines + _table_i_passive(primary.get("noise")) + _table_iii_passive(
         primary.get("high_com"))
 
 
-def _success(camp: base.CampaignData, name: str) -> str:
+def _success(camp: CampaignData, name: str) -> str:
     if name not in camp.controllers:
-        return base.NOT_RUN
+        return NOT_RUN
     out = camp.outcomes(name)
     if not out:
-        return base.NOT_RUN
+        return NOT_RUN
     k, n = sum(out.values()), len(out)
-    return f"{k}/{n} {base.fmt_ci(*wilson_interval(k, n))}"
+    return f"{k}/{n} {fmt_ci(*wilson_interval(k, n))}"
 
 
-def _paired(camp: base.CampaignData, a: str, b: str) -> tuple[Any, ...]:
+def _paired(camp: CampaignData, a: str, b: str) -> tuple[Any, ...]:
     if a not in camp.controllers or b not in camp.controllers:
-        return (base.NOT_RUN, "—", "—", "—", "—", "—")
+        return (NOT_RUN, "—", "—", "—", "—", "—")
     c = paired_counts(camp.outcomes(a), camp.outcomes(b))
     if c["n_paired"] == 0:
         return (0, "—", "—", "—", "—", "—")
     return (c["n_paired"], c["a_only"], c["b_only"], c["both_success"], c["both_fail"],
-            base.fmt_p(mcnemar_exact(c["a_only"], c["b_only"])))
+            fmt_p(mcnemar_exact(c["a_only"], c["b_only"])))
 
 
-def _table_i_passive(camp: base.CampaignData | None) -> list[str]:
+def _table_i_passive(camp: CampaignData | None) -> list[str]:
     if camp is None or PASSIVE not in camp.controllers:
         return []
-    levels = range(len(base.PAPER_TABLE_I["levels"]))
+    levels = range(len(PAPER_TABLE_I["levels"]))
     rows = []
     for name in THREE:
-        counts = base._noise_counts(camp, name) if name in camp.controllers else {}
-        rows.append((name, *[base._fraction(*counts[k]) if k in counts else base.NOT_RUN
+        counts = _noise_counts(camp, name) if name in camp.controllers else {}
+        rows.append((name, *[_fraction(*counts[k]) if k in counts else NOT_RUN
                              for k in levels]))
     return ["### Table I with passive (successes per noise level)", "",
-            *base._table(("controller", *[f"level {k}" for k in levels]), rows)]
+            *_table(("controller", *[f"level {k}" for k in levels]), rows)]
 
 
-def _table_iii_passive(camp: base.CampaignData | None) -> list[str]:
+def _table_iii_passive(camp: CampaignData | None) -> list[str]:
     if camp is None or PASSIVE not in camp.controllers:
         return []
-    cells = {name: base._energy_cells(camp, name) for name in THREE
+    cells = {name: _energy_cells(camp, name) for name in THREE
              if name in camp.controllers}
     heights = sorted(set().union(*[c.keys() for c in cells.values()]))
-    rows = [(name, *[cells[name].get(h, base.NOT_RUN) for h in heights]) for name in cells]
+    rows = [(name, *[cells[name].get(h, NOT_RUN) for h in heights]) for name in cells]
     return ["### Table III with passive (∫τᵀτ dt ×10^5)", "",
-            *base._table(("controller", *[f"{h:.2f} m" for h in heights]), rows)]
+            *_table(("controller", *[f"{h:.2f} m" for h in heights]), rows)]
 
 
 # ---------------------------------------------------------------------------- audit
-def certificate_section(primary: Mapping[str, base.CampaignData]) -> list[str]:
+def certificate_section(primary: Mapping[str, CampaignData]) -> list[str]:
     """The certificate audit per scenario and controller (module docstring)."""
     lines = ["## Certificate audit (Corollary 1, Theorem 1)", "",
              f"Per trial (anchorwbc.audit): share of control steps with p_int > "
@@ -121,13 +130,13 @@ def certificate_section(primary: Mapping[str, base.CampaignData]) -> list[str]:
              "steps where the passivity row was relaxed. Cells: median / max over trials "
              "(sums for step counts). `standard` logs no p_int.", ""]
     rows = []
-    for scenario in base.SCENARIO_ORDER:
+    for scenario in SCENARIO_ORDER:
         camp = primary.get(scenario)
         if camp is None:
             continue
         for name in camp.controllers:
             rows.append((scenario, name, *_audit_cells(camp.finished(name), name)))
-    return lines + base._table(
+    return lines + _table(
         ("scenario", "controller", "trials", "p_int>0 share", "max p_int [W]",
          "∫p_int⁺ [J]", "Cor. 1 from 0 [J]", "Cor. 1 any interval [J]",
          "Thm 1 violations", "max ‖e‖/ε", "relaxed steps (trials)"), rows)
@@ -150,7 +159,7 @@ def _audit_cells(rows: Sequence[dict[str, Any]], name: str) -> tuple[Any, ...]:
 
 def _med_max(rows: Iterable[dict[str, Any]], key: str, spec: str) -> str:
     values = [r.get(key) for r in rows]
-    med, top = base._median(values), base._max(values)
+    med, top = _median(values), _max(values)
     if med is None:
         return "—"
     return f"{format(med, spec)} / {format(top, spec)}"
