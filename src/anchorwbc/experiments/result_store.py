@@ -7,13 +7,12 @@ import contextlib
 import json
 import os
 import sqlite3
-import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any, TypeVar
 
+from .store_claims import CLAIM_BUSY, CLAIM_DONE, CLAIM_TAKEN, ClaimOwner, StoreClaims
 from .store_files import BUSY_TIMEOUT_S, StoreError, _check_file, _check_writable, _sqlite_problem
 from .store_json import _encode, canonical_json, utc_now
 from .store_rows import (
@@ -26,7 +25,6 @@ from .store_rows import (
 )
 from .store_schema import (
     _TRIAL_KEY,
-    CLAIM_COLUMNS,
     MIGRATIONS,
     SCHEMA_VERSION,
     _create_v1,
@@ -39,23 +37,8 @@ __all__ = ["CLAIM_BUSY", "CLAIM_DONE", "CLAIM_TAKEN", "ClaimOwner", "ResultStore
 
 T = TypeVar("T")
 
-CLAIM_DONE, CLAIM_BUSY, CLAIM_TAKEN = "done", "busy", "claimed"
 
-
-@dataclass(frozen=True)
-class ClaimOwner:
-    """Who holds a claim: a random token per campaign run, plus the process that runs it.
-
-    ``pid_started`` (the process start time) tells a live claimant from a recycled pid.
-    """
-
-    token: str
-    host: str
-    pid: int
-    pid_started: float | None
-
-
-class ResultStore:
+class ResultStore(StoreClaims):
     """SQLite-backed store of campaigns and trial results.
 
     Usable as a context manager. Opening for writing checks that the file is an empty
@@ -358,67 +341,6 @@ class ResultStore:
         )
         return {row[0]: (int(row[1]), int(row[2])) for row in rows}
 
-    # ------------------------------------------------------------------ claims
-    def try_claim(
-        self,
-        key: tuple[str, str, int],
-        owner: ClaimOwner,
-        *,
-        retry_errors: bool,
-        lease_s: float,
-        is_stale: Callable[[Mapping[str, Any], float], bool],
-        now: float | None = None,
-    ) -> str:
-        """Claim trial ``key = (campaign_id, controller, trial)`` for ``owner``.
-
-        In one IMMEDIATE transaction: a recorded trial (a crashed one too, unless
-        ``retry_errors``) is :data:`CLAIM_DONE`; a claim of another owner that
-        ``is_stale(claim, now)`` does not call stale is :data:`CLAIM_BUSY`; otherwise the
-        claim is (re)written for ``owner`` with a lease of ``lease_s`` seconds and
-        :data:`CLAIM_TAKEN` is returned (taking over a stale claim, or renewing our own).
-        """
-        now = time.time() if now is None else now
-        where = "campaign_id = ? AND controller = ? AND trial = ?"
-        with self._immediate():
-            row = self._conn.execute(f"SELECT error FROM trials WHERE {where}", key).fetchone()
-            if row is not None and (row["error"] is None or not retry_errors):
-                return CLAIM_DONE
-            claim = self._conn.execute(f"SELECT * FROM claims WHERE {where}", key).fetchone()
-            if claim is not None and claim["owner"] != owner.token:
-                if not is_stale(dict(claim), now):
-                    return CLAIM_BUSY
-            values = (*key, owner.token, owner.host, owner.pid, owner.pid_started, now + lease_s)
-            self._conn.execute(
-                f"INSERT OR REPLACE INTO claims ({', '.join(CLAIM_COLUMNS)}) "
-                f"VALUES ({', '.join('?' * len(CLAIM_COLUMNS))})",
-                values,
-            )
-        return CLAIM_TAKEN
-
-    def renew_claims(self, token: str, lease_s: float, now: float | None = None) -> int:
-        """Extend the lease of every claim of ``token``; returns how many it holds."""
-        now = time.time() if now is None else now
-        with self._immediate():
-            cursor = self._conn.execute(
-                "UPDATE claims SET lease_until = ? WHERE owner = ?", (now + lease_s, token)
-            )
-        return int(cursor.rowcount)
-
-    def release_claims(self, token: str) -> int:
-        """Drop every claim of ``token`` (a run that stops); returns how many there were."""
-        with self._immediate():
-            cursor = self._conn.execute("DELETE FROM claims WHERE owner = ?", (token,))
-        return int(cursor.rowcount)
-
-    def claims(self, campaign_id: str | None = None) -> list[dict[str, Any]]:
-        """Current claims (all, or of one campaign); empty for a store before version 2."""
-        if "claims" not in _tables(self._conn):
-            return []
-        sql, params = "SELECT * FROM claims", ()
-        if campaign_id is not None:
-            sql, params = sql + " WHERE campaign_id = ?", (campaign_id,)
-        rows = self._conn.execute(sql + " ORDER BY campaign_id, trial, controller", params)
-        return [dict(row) for row in rows]
 
 
 def read_store(path: str | os.PathLike[str], read: Callable[[ResultStore], T]) -> T:

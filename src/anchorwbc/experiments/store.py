@@ -42,16 +42,17 @@ Design decisions
 Schema versions and migrations: :mod:`anchorwbc.experiments.store_schema`.
 
 The store is split by concept; this module re-exports the public names:
-:mod:`.result_store` (the :class:`ResultStore` API), :mod:`.store_schema` (tables, versions,
-migrations), :mod:`.store_files` (what is a result file), :mod:`.store_rows` (stored rows),
-:mod:`.store_json` (canonical JSON, campaign id) and :mod:`.provenance` (versions, git
-revision, machine).
+:mod:`.result_store` (the :class:`ResultStore` API), :mod:`.store_claims` (trial claims),
+:mod:`.store_schema` (tables, versions, migrations), :mod:`.store_files` (what is a result
+file), :mod:`.store_rows` (stored rows), :mod:`.store_json` (canonical JSON, campaign id)
+and :mod:`.provenance` (versions, git revision, machine).
 """
 
 from __future__ import annotations
 
 from .provenance import VERSIONED_PACKAGES, collect_versions, git_revision, machine_info
-from .result_store import CLAIM_BUSY, CLAIM_DONE, CLAIM_TAKEN, ClaimOwner, ResultStore, read_store
+from .result_store import ResultStore, read_store
+from .store_claims import CLAIM_BUSY, CLAIM_DONE, CLAIM_TAKEN, ClaimOwner
 from .store_files import BUSY_TIMEOUT_S, StoreError
 from .store_json import CAMPAIGN_ID_LENGTH, campaign_id, canonical_json, utc_now
 from .store_rows import CampaignConflictError
