@@ -76,7 +76,9 @@ class QPContext:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
 
         With τ a decision variable T selects it; otherwise τ follows from the actuated rows
-        of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f."""
+        of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f.  Formed once per
+        step (cached): the torque limits (21) write these rows, :meth:`torques` applies
+        them to the solution."""
         if self._tau_map is None:
             lay = self.layout
             t = np.zeros((lay.nu, lay.n))
@@ -89,3 +91,12 @@ class QPContext:
                 t0[:] = self.passive[nb:]
             self._tau_map = (t, t0)
         return self._tau_map
+
+    def torques(self, x: np.ndarray) -> np.ndarray:
+        """Joint torques τ = T x + t0 [N m] of a solution x (:meth:`tau_affine`; x[τ]
+        itself when τ is a decision variable)."""
+        lay = self.layout
+        if lay.with_tau:
+            return x[lay.tau].copy()
+        t, t0 = self.tau_affine()
+        return t.dot(x) + t0

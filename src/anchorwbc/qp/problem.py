@@ -23,7 +23,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from anchorwbc.qp.constraints.base import BoundConstraint, Constraint
-from anchorwbc.qp.constraints.torque_limits import TorqueLimits
 from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPProblem
@@ -51,11 +50,8 @@ class WholeBodyQP:
             self._blocks.append((con, slice(row, row + k)))
             row += k
         equality = np.zeros(row, dtype=bool)
-        self._tau_rows: slice | None = None  # the rows τ = T x + t0 of (21), if any
         for con, rows in self._blocks:
             equality[rows] = con.equality
-            if isinstance(con, TorqueLimits) and not layout.with_tau:
-                self._tau_rows = rows
         self._first = True
         self._diag_key: tuple | None = None
         self.problem = QPProblem.allocate(layout.n, equality, num_cost_rows=0)
@@ -112,12 +108,7 @@ class WholeBodyQP:
             self._diag_key = key
 
     def torques(self, ctx: QPContext, x: np.ndarray) -> np.ndarray:
-        """Joint torques [N m] of a solution x: x[τ] when τ is a decision variable, else the
-        actuated rows of (17), which are the torque-limit rows τ = T x + t0 of (21)."""
-        lay = self.layout
-        if lay.with_tau:
-            return x[lay.tau].copy()
-        if self._tau_rows is None:
-            t, t0 = ctx.tau_affine()
-            return t @ x + t0
-        return self.problem.C[self._tau_rows].dot(x) + ctx.passive[lay.nv - lay.nu:]
+        """Joint torques [N m] of a solution x: τ = T x + t0 of
+        :meth:`~anchorwbc.qp.context.QPContext.tau_affine` (x[τ] when τ is a decision
+        variable, else the actuated rows of (17))."""
+        return ctx.torques(x)

@@ -25,13 +25,11 @@ class TorqueLimits:
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = False) -> None:
         """Rows τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f of (17), τ_min − t0 ≤ · ≤ τ_max − t0."""
-        lay, model = ctx.layout, ctx.model
-        if lay.with_tau:
+        if ctx.layout.with_tau:
             return
-        nb = lay.nv - lay.nu
-        ctx.write_dynamics_rows(rows, slice(nb, lay.nv))
-        t0 = ctx.passive[nb:]
-        tau_max = self.scale * model.tau_max
+        t, t0 = ctx.tau_affine()
+        rows[:] = t
+        tau_max = self.scale * ctx.model.tau_max
         np.subtract(-tau_max, t0, out=lo)
         np.subtract(tau_max, t0, out=hi)
 
