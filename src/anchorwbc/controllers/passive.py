@@ -24,11 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from anchorwbc.config.types import NonNegative, Positive
-from anchorwbc.controllers.base import ControlReference, register
+from anchorwbc.controllers.base import register
 from anchorwbc.controllers.proposed import ProposedConfig, ProposedController
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.constraints import PassivityConstraint
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPResult
 from anchorwbc.qp.tasks import SlackPenalty
@@ -97,11 +97,6 @@ class PassiveController(ProposedController):
         super().reset(q, v, t)
         self.relaxed_steps = 0
         self.max_slack_w = 0.0
-
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
-        refs, extras = super().prepare(ref)
-        extras["kd"] = self.kd
-        return refs, extras
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         log = super().finish(ctx, x, result)

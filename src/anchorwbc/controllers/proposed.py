@@ -27,7 +27,11 @@ from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
 from anchorwbc.model import NominalModel
-from anchorwbc.qp.constraints import InterfaceConstraint, nullspace_projector_t
+from anchorwbc.qp.constraints import (
+    InterfaceConstraint,
+    InterfaceTerms,
+    nullspace_projector_t,
+)
 from anchorwbc.qp.context import QPContext, StepReferences
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPResult
@@ -117,7 +121,8 @@ class ProposedController(WholeBodyController):
                                               self.model.M, self.model.J)
         self.alpha = self.config.alpha_fraction * self.alpha_bounds.upper
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
+    def prepare(self, ref: ControlReference) -> tuple[StepReferences, InterfaceTerms]:
+        """u2_des of (4) and the interface (8)'s terms at this step's state."""
         model = self.model
         x2 = self.com_model.x2
         self._x2 = x2.copy()
@@ -130,7 +135,7 @@ class ProposedController(WholeBodyController):
         self._jb_b = jbar_t.dot(uv_b)  # J̄ᵀ K_D Jᵀ (3, 3)
         refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
                               swing=ref.swing, load=ref.load)
-        return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": jbar_t, "jbar_uv_B": self._jb_b}
+        return refs, InterfaceTerms(uv_a, uv_b, jbar_t, self.kd, self._jb_b)
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()
@@ -150,14 +155,15 @@ class ProposedController(WholeBodyController):
         ee, jve, ue, jvu = float(e.dot(e)), float(jv.dot(e)), float(u2.dot(e)), float(jv.dot(u2))
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        du = model.M.dot(x[lay.qdd]) + ctx.passive - ctx.uv_a - ctx.uv_B.dot(u2)
+        terms = ctx.interface
+        du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
         p_null = float(v.dot(du))
         kdv = self.kd * v
         jkdv_u = float(jac.dot(kdv).dot(u2))
         if self._full:
-            residual = du - nullspace_projector_t(jac, ctx.jbar_t) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(jac, terms.jbar_t) @ x[lay.tau0]
         else:
-            residual = ctx.jbar_t.dot(du)
+            residual = terms.jbar_t.dot(du)
         # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms: z1ᵀe + z2ᵀu2 with
         # z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv
         cv = model.bias - model.tau_g  # C v

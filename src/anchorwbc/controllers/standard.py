@@ -61,14 +61,14 @@ class StandardController(WholeBodyController):
     def primary_tasks(self) -> list:
         return [ComAccelerationTask(self.config.com_weight)]
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
+    def prepare(self, ref: ControlReference) -> tuple[StepReferences, None]:
         model = self.model
         com, vel = model.com, model.com_vel
         acc = ref.a_lip + self.config.kv * (ref.v_lip - vel) + self.config.kp * (ref.p_lip - com)
         self._acc_des = acc
         refs = StepReferences(stance=ref.stance, com_acc_des=acc, torso_rot=ref.torso_rot,
                               swing=ref.swing, load=ref.load)
-        return refs, {}
+        return refs, None
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         forces = x[ctx.layout.f].reshape(-1, 3)

@@ -29,6 +29,7 @@ from anchorwbc.qp.constraints import (
     ContactConstraint,
     DynamicsConstraint,
     FrictionConstraint,
+    InterfaceTerms,
     TorqueLimits,
 )
 from anchorwbc.qp.context import QPContext, StepReferences
@@ -119,8 +120,9 @@ class WholeBodyController(BaseController):
     def primary_tasks(self) -> list:
         return []
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
-        """References and context fields for this step (model already updated)."""
+    def prepare(self, ref: ControlReference) -> tuple[StepReferences, InterfaceTerms | None]:
+        """References and the interface (8)'s terms (None without (18)) for this step
+        (model already updated)."""
         raise NotImplementedError
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
@@ -167,9 +169,9 @@ class WholeBodyController(BaseController):
         t0 = time.perf_counter()
         self.model.update(q, v)
         t1 = time.perf_counter()
-        refs, extras = self.prepare(ref)
+        refs, interface = self.prepare(ref)
         qp = self.qp_for(ref.stance)
-        ctx = QPContext(self.model, qp.layout, refs, **extras)
+        ctx = QPContext(self.model, qp.layout, refs, interface)
         problem = qp.assemble(ctx)
         t2 = time.perf_counter()
         result = self.solver.solve(problem)

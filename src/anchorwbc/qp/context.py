@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.layout import VariableLayout
+
+if TYPE_CHECKING:
+    from anchorwbc.qp.constraints.interface import InterfaceTerms
 
 
 @dataclass
@@ -42,14 +46,9 @@ class QPContext:
     model: NominalModel
     layout: VariableLayout
     refs: StepReferences
-    # energy-shaping interface, eq. (8): u_V = uv_a + uv_B u2
-    uv_a: np.ndarray | None = None
-    uv_B: np.ndarray | None = None
-    # J̄^T = Λ J M^{-1} (3, nv), the dynamically consistent generalized inverse's transpose
-    jbar_t: np.ndarray | None = None
-    jbar_uv_B: np.ndarray | None = None  # J̄^T uv_B (3, 3): the reduced (18)'s u2 block
+    # the energy-shaping interface (8), read by (18) and the passivity row (proposed only)
+    interface: InterfaceTerms | None = None
     passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)
-    kd: np.ndarray | None = None  # K_D of (8), diagonal (nv,) [N s/m, N m s/rad]: passivity row
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:

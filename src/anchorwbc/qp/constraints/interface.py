@@ -29,6 +29,25 @@ from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.layout import VariableLayout
 
 
+@dataclass(slots=True)
+class InterfaceTerms:
+    """The energy-shaping interface (8) at one step, as (18) and the passivity row read it.
+
+    u_V(u2) = ``uv_a`` + ``uv_B`` u2 with a = τ_g − 2κJᵀe − K_D v and B = K_D Jᵀ
+    (:meth:`~anchorwbc.interfaces.EnergyShapingInterface.affine`); J̄ᵀ = Λ J M⁻¹ the
+    dynamically consistent inverse's transpose.  Filled by the proposed controller."""
+
+    uv_a: np.ndarray  # (nv,) a of u_V = a + B u2 [N, N m]
+    uv_B: np.ndarray  # (nv, 3) B = K_D Jᵀ [N s/m]
+    jbar_t: np.ndarray  # (3, nv) J̄ᵀ = Λ J M⁻¹
+    kd: np.ndarray  # (nv,) diagonal of K_D of (8) [N s/m, N m s/rad]
+    jbar_uv_B: np.ndarray | None = None  # (3, 3) J̄ᵀ B: the reduced (18)'s u2 block
+
+    def jbar_t_b(self) -> np.ndarray:
+        """J̄ᵀ B (3, 3), precomputed or formed."""
+        return self.jbar_t.dot(self.uv_B) if self.jbar_uv_B is None else self.jbar_uv_B
+
+
 def nullspace_projector_t(jac: np.ndarray, jbar_t: np.ndarray) -> np.ndarray:
     """N^T = I − J^T J̄^T (nv, nv)."""
     return np.eye(jac.shape[1]) - jac.T @ jbar_t
@@ -45,8 +64,8 @@ class InterfaceConstraint:
 
     def fill(self, ctx: QPContext, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              first: bool = False) -> None:
-        lay = ctx.layout
-        a, b, jbar_t = ctx.uv_a, ctx.uv_B, ctx.jbar_t
+        lay, terms = ctx.layout, ctx.interface
+        a, b, jbar_t = terms.uv_a, terms.uv_B, terms.jbar_t
         if self.full:
             if first:
                 rows[6:, lay.tau] = np.eye(lay.nu)
@@ -58,6 +77,6 @@ class InterfaceConstraint:
         else:
             # J̄ᵀ M = Λ J M⁻¹ M = Λ J (= m J: Λ = m I for the CoM Jacobian, tested)
             rows[:, lay.qdd] = jbar_t.dot(ctx.model.M)
-            rows[:, lay.u2] = -(jbar_t.dot(b) if ctx.jbar_uv_B is None else ctx.jbar_uv_B)
+            rows[:, lay.u2] = -terms.jbar_t_b()
             np.dot(jbar_t, a - ctx.passive, out=lo)
         hi[:] = lo

@@ -67,17 +67,17 @@ def passivity_row(ctx: QPContext, full: bool = False, margin: float = 0.0,
     """(c, hi) of the row cᵀx ≤ hi [W] for the layout's decision vector x (see the module
     docstring; ``margin`` is ζ), including the slack's −``slack_scale`` when the layout has
     one (the variable is z = s / slack_scale, see :class:`~anchorwbc.qp.tasks.SlackPenalty`)."""
-    lay, model = ctx.layout, ctx.model
+    lay, model, terms = ctx.layout, ctx.model, ctx.interface
     v = model.v
     c = np.zeros(lay.n)
-    kdv_v = (1.0 - margin) * float(v.dot(ctx.kd * v))  # (1 − ζ) vᵀK_D v [W]
+    kdv_v = (1.0 - margin) * float(v.dot(terms.kd * v))  # (1 − ζ) vᵀK_D v [W]
     if full:
-        c[lay.tau0] = v - ctx.jbar_t.T.dot(model.J.dot(v))  # N v
+        c[lay.tau0] = v - terms.jbar_t.T.dot(model.J.dot(v))  # N v
         hi = kdv_v
     else:
         c[lay.qdd] = model.M.dot(v)
-        c[lay.u2] = -ctx.uv_B.T.dot(v)
-        hi = kdv_v - float(v.dot(ctx.passive - ctx.uv_a))
+        c[lay.u2] = -terms.uv_B.T.dot(v)
+        hi = kdv_v - float(v.dot(ctx.passive - terms.uv_a))
     if lay.slack.stop > lay.slack.start:
         c[lay.slack] = -slack_scale  # s = slack_scale · z
     return c, hi
