@@ -54,10 +54,10 @@ def profile(ctrl, states: list) -> dict[str, list[float]]:
         t0 = clock()
         ctrl.model.update(q, v)
         t1 = clock()
-        refs, extras = ctrl.prepare(ref)
+        targets, interface = ctrl.prepare(ref)
         t2 = clock()
         qp = ctrl.qp_for(ref.stance)
-        ctx = QPContext(ctrl.model, qp.layout, refs, **extras)
+        ctx = QPContext(ctrl.model, qp.layout, ref, targets, interface)
         p = qp.problem
         t3 = clock()
         qp._assemble_cost(ctx, p)

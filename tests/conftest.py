@@ -75,8 +75,8 @@ def nominal(robot):
 
 @pytest.fixture()
 def make_ctx(nominal):
-    """``make_ctx(q, v, refs, extras=None, **layout_options)``: a real QPContext at (q, v)."""
+    """``make_ctx(q, v, step, **layout_options)``: a real QPContext at (q, v) (``step`` from
+    ``mujoco_truth.reference``)."""
     from mujoco_truth import make_context
 
-    return lambda q, v, refs, extras=None, **options: make_context(nominal, q, v, refs, extras,
-                                                                   **options)
+    return lambda q, v, step, **options: make_context(nominal, q, v, step, **options)

@@ -17,8 +17,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from anchorwbc.controllers.base import ControlReference
 from anchorwbc.model import NominalModel
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.context import QPContext, StepTargets, SwingTarget
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.robots.mjcf import build_model
 
@@ -174,12 +175,30 @@ def perturbed_state(truth: Truth, seed: int, q_scale: float = 0.05, v_scale: flo
     return q, v
 
 
-def make_context(nominal: NominalModel, q, v, refs: StepReferences,
-                 extras: dict | None = None, **layout_options) -> QPContext:
-    """A QPContext of ``nominal`` updated at (q, v), with its layout for ``refs.stance``."""
+StepInput = tuple[ControlReference, StepTargets]
+
+
+def reference(stance: tuple[str, ...], *, u2_des: np.ndarray | None = None,
+              com_acc_des: np.ndarray | None = None,
+              swing: dict[str, SwingTarget] | None = None, load: dict[str, float] | None = None,
+              torso_rot: np.ndarray | None = None) -> StepInput:
+    """A planner reference (LIP state at rest at the origin: the tasks under test do not
+    read it) with ``stance``, ``swing``, ``load``, ``torso_rot``, and the controller's
+    targets ``u2_des`` / ``com_acc_des``."""
+    ref = ControlReference(p_lip=np.zeros(3), v_lip=np.zeros(3), a_lip=np.zeros(3),
+                           stance=stance, swing=swing or {}, load=load or {},
+                           torso_rot=np.eye(3) if torso_rot is None else torso_rot)
+    return ref, StepTargets(u2_des=u2_des, com_acc_des=com_acc_des)
+
+
+def make_context(nominal: NominalModel, q, v, step: StepInput,
+                 **layout_options) -> QPContext:
+    """A QPContext of ``nominal`` updated at (q, v), with its layout for the reference's
+    stance (``step`` from :func:`reference`)."""
+    ref, targets = step
     nominal.update(q, v)
-    layout = VariableLayout(nominal.nv, nominal.nu, refs.stance, **layout_options)
-    return QPContext(nominal, layout, refs, **(extras or {}))
+    layout = VariableLayout(nominal.nv, nominal.nu, ref.stance, **layout_options)
+    return QPContext(nominal, layout, ref, targets)
 
 
 def rotvec_matrix(theta: np.ndarray) -> np.ndarray:

@@ -32,7 +32,7 @@ from anchorwbc.qp.constraints import (
     InterfaceTerms,
     nullspace_projector_t,
 )
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.context import QPContext, StepTargets
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPResult
 from anchorwbc.qp.tasks import ComInputTask, Regularization
@@ -121,7 +121,7 @@ class ProposedController(WholeBodyController):
                                               self.model.M, self.model.J)
         self.alpha = self.config.alpha_fraction * self.alpha_bounds.upper
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, InterfaceTerms]:
+    def prepare(self, ref: ControlReference) -> tuple[StepTargets, InterfaceTerms]:
         """u2_des of (4) and the interface (8)'s terms at this step's state."""
         model = self.model
         x2 = self.com_model.x2
@@ -133,9 +133,8 @@ class ProposedController(WholeBodyController):
         self._jbar = model.solve_M(model.J.T) * model.mass  # (nv, 3)
         jbar_t = self._jbar.T
         self._jb_b = jbar_t.dot(uv_b)  # J̄ᵀ K_D Jᵀ (3, 3)
-        refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
-                              swing=ref.swing, load=ref.load)
-        return refs, InterfaceTerms(uv_a, uv_b, jbar_t, self.kd, self._jb_b)
+        terms = InterfaceTerms(uv_a, uv_b, jbar_t, self.kd, self._jb_b)
+        return StepTargets(u2_des=self._u2_des), terms
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()

@@ -23,7 +23,7 @@ from anchorwbc.config.types import NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import WbcConfig, WholeBodyController
 from anchorwbc.model import GRAVITY, NominalModel
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.context import QPContext, StepTargets
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPResult
 from anchorwbc.qp.tasks.com_acceleration import ComAccelerationTask
@@ -61,14 +61,12 @@ class StandardController(WholeBodyController):
     def primary_tasks(self) -> list:
         return [ComAccelerationTask(self.config.com_weight)]
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, None]:
+    def prepare(self, ref: ControlReference) -> tuple[StepTargets, None]:
         model = self.model
         com, vel = model.com, model.com_vel
         acc = ref.a_lip + self.config.kv * (ref.v_lip - vel) + self.config.kp * (ref.p_lip - com)
         self._acc_des = acc
-        refs = StepReferences(stance=ref.stance, com_acc_des=acc, torso_rot=ref.torso_rot,
-                              swing=ref.swing, load=ref.load)
-        return refs, None
+        return StepTargets(com_acc_des=acc), None
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         forces = x[ctx.layout.f].reshape(-1, 3)

@@ -32,7 +32,7 @@ from anchorwbc.qp.constraints import (
     InterfaceTerms,
     TorqueLimits,
 )
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.context import QPContext, StepTargets
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.problem import WholeBodyQP
 from anchorwbc.qp.solver import QPResult, make_solver
@@ -120,9 +120,9 @@ class WholeBodyController(BaseController):
     def primary_tasks(self) -> list:
         return []
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, InterfaceTerms | None]:
-        """References and the interface (8)'s terms (None without (18)) for this step
-        (model already updated)."""
+    def prepare(self, ref: ControlReference) -> tuple[StepTargets, InterfaceTerms | None]:
+        """The controller's targets and the interface (8)'s terms (None without (18)) for
+        this step (model already updated); the QP reads ``ref`` itself for the rest."""
         raise NotImplementedError
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
@@ -169,9 +169,9 @@ class WholeBodyController(BaseController):
         t0 = time.perf_counter()
         self.model.update(q, v)
         t1 = time.perf_counter()
-        refs, interface = self.prepare(ref)
+        targets, interface = self.prepare(ref)
         qp = self.qp_for(ref.stance)
-        ctx = QPContext(self.model, qp.layout, refs, interface)
+        ctx = QPContext(self.model, qp.layout, ref, targets, interface)
         problem = qp.assemble(ctx)
         t2 = time.perf_counter()
         result = self.solver.solve(problem)

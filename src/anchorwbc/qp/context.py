@@ -11,6 +11,7 @@ from anchorwbc.model import NominalModel
 from anchorwbc.qp.layout import VariableLayout
 
 if TYPE_CHECKING:
+    from anchorwbc.controllers.base import ControlReference
     from anchorwbc.qp.constraints.interface import InterfaceTerms
 
 
@@ -26,26 +27,27 @@ class SwingTarget:
     ang_acc: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad/s^2
 
 
-@dataclass
-class StepReferences:
-    """References for one control step."""
+@dataclass(slots=True)
+class StepTargets:
+    """The controller's own targets of one step, derived from the planner's
+    :class:`~anchorwbc.controllers.base.ControlReference` (None where a controller has none)."""
 
-    stance: tuple[str, ...]
     u2_des: np.ndarray | None = None  # m/s, eq. (4) (proposed controller)
     com_acc_des: np.ndarray | None = None  # m/s^2, eq. (22) (standard controller)
-    torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))
-    swing: dict[str, SwingTarget] = field(default_factory=dict)
-    # scale in [0, 1] of each stance foot's normal-force bound (contact blending)
-    load: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(slots=True)
 class QPContext:
-    """Model terms, interface terms and references shared by all tasks and constraints."""
+    """Model terms, interface terms and references shared by all tasks and constraints.
+
+    ``ref`` is the planner's reference of the step as the controller received it (stance,
+    swing targets, contact blending ``load``, torso orientation); ``targets`` the
+    controller's own targets (u2_des of (4) or the CoM acceleration of (22))."""
 
     model: NominalModel
     layout: VariableLayout
-    refs: StepReferences
+    ref: ControlReference
+    targets: StepTargets = field(default_factory=StepTargets)
     # the energy-shaping interface (8), read by (18) and the passivity row (proposed only)
     interface: InterfaceTerms | None = None
     passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)

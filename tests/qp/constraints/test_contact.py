@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
 from anchorwbc.qp.constraints import ContactConstraint
-from anchorwbc.qp.context import StepReferences
 
 
 def _block(ctx):
@@ -24,7 +23,7 @@ def test_row_residual_is_the_sole_acceleration(truth, make_ctx, stance):
     """rows v̇ − lo = the sole's (linear, angular) acceleration along q̇ = v, v̇."""
     q, v = perturbed_state(truth, seed=35)
     qacc = np.random.default_rng(36).normal(0.0, 2.0, truth.nv)
-    ctx = make_ctx(q, v, StepReferences(stance=stance))
+    ctx = make_ctx(q, v, reference(stance=stance))
     rows, lo, hi = _block(ctx)
     assert rows.shape == (6 * len(stance), ctx.layout.n)
     np.testing.assert_array_equal(lo, hi)
@@ -47,7 +46,7 @@ def test_accelerations_meeting_the_rows_keep_the_corners_still(truth, make_ctx):
     jac = np.vstack([truth.site_jac(s) for s in stance])
     v = v - np.linalg.pinv(jac) @ (jac @ v)  # soles at rest, the rest of the body moving
     assert np.abs(v).max() > 0.1
-    ctx = make_ctx(q, v, StepReferences(stance=stance))
+    ctx = make_ctx(q, v, reference(stance=stance))
     rows, lo, _ = _block(ctx)
     lay = ctx.layout
     # a solution of the rows: particular + null-space part

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
 from anchorwbc.qp.constraints import DynamicsConstraint
-from anchorwbc.qp.context import StepReferences
 
 STANCES = [("left", "right"), ("right",), ()]
 
@@ -38,7 +37,7 @@ def test_mujoco_forward_dynamics_satisfies_the_rows(truth, make_ctx, stance,
     tau = rng.normal(0.0, 40.0, truth.nu)
     f = rng.normal(0.0, 60.0, (len(stance), 4, 3))
     qacc = truth.forward(q, v, tau, stance, f)
-    ctx = make_ctx(q, v, StepReferences(stance=stance), with_tau=with_tau)
+    ctx = make_ctx(q, v, reference(stance=stance), with_tau=with_tau)
     rows, lo, hi = _block(ctx)
     assert rows.shape[0] == (truth.nv if with_tau else 6)
     np.testing.assert_array_equal(lo, hi)
@@ -55,7 +54,7 @@ def test_row_residual_is_the_dynamics_residual(truth, make_ctx, with_tau):
     rng = np.random.default_rng(34)
     qacc, tau = rng.normal(0.0, 2.0, truth.nv), rng.normal(0.0, 40.0, truth.nu)
     f = rng.normal(0.0, 60.0, (2, 4, 3))
-    ctx = make_ctx(q, v, StepReferences(stance=stance), with_tau=with_tau)
+    ctx = make_ctx(q, v, reference(stance=stance), with_tau=with_tau)
     rows, lo, _ = _block(ctx)
     truth.set(q, v)
     u1 = np.r_[np.zeros(6), tau] + truth.contact_generalized(stance, f)

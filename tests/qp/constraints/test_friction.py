@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
 from anchorwbc.qp.constraints import FrictionConstraint
-from anchorwbc.qp.context import StepReferences
 
 MU = 0.6
 FZ_MIN, FZ_MAX = 5.0, 800.0
@@ -19,7 +18,7 @@ TOL = 1e-9
 
 def _ctx(truth, make_ctx, load=None, stance=STANCE):
     q, v = perturbed_state(truth, seed=39)
-    return make_ctx(q, v, StepReferences(stance=stance, load=load or {}))
+    return make_ctx(q, v, reference(stance=stance, load=load or {}))
 
 
 def _accepts(ctx, con, forces) -> bool:

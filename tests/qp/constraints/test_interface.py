@@ -35,8 +35,8 @@ def _ctx(ctrl, q, v, layout: VariableLayout) -> QPContext:
     ctrl.model.update(q, v)
     ref = ControlReference(p_lip=ctrl.model.com + 0.01, v_lip=np.zeros(3), a_lip=np.zeros(3),
                            stance=STANCE)
-    refs, interface = ctrl.prepare(ref)
-    return QPContext(ctrl.model, layout, refs, interface)
+    targets, interface = ctrl.prepare(ref)
+    return QPContext(ctrl.model, layout, ref, targets, interface)
 
 
 def _rows(ctx, full: bool):

@@ -6,10 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
 from anchorwbc.qp.constraints import TorqueLimits
-from anchorwbc.qp.context import StepReferences
 
 STANCE = ("left", "right")
 SCALE = 0.8
@@ -27,7 +26,7 @@ def _consistent_x(truth, make_ctx, tau, seed=40):
     q, v = perturbed_state(truth, seed=seed)
     f = np.random.default_rng(seed + 1).normal(0.0, 60.0, (2, 4, 3))
     qacc = truth.forward(q, v, tau, STANCE, f)
-    ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=False)
+    ctx = make_ctx(q, v, reference(stance=STANCE), with_tau=False)
     x = np.zeros(ctx.layout.n)
     x[ctx.layout.qdd], x[ctx.layout.f] = qacc, f.reshape(-1)
     return ctx, x
@@ -63,7 +62,7 @@ def test_eliminated_rows_accept_inside_and_reject_outside(truth, make_ctx, joint
 
 def test_tau_variable_gets_simple_bounds(truth, make_ctx):
     q, v = perturbed_state(truth, seed=44)
-    ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=True)
+    ctx = make_ctx(q, v, reference(stance=STANCE), with_tau=True)
     con = TorqueLimits(SCALE)
     assert con.num_rows(ctx.layout) == 0
     lb, ub = np.full(ctx.layout.n, -np.inf), np.full(ctx.layout.n, np.inf)

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import AngularMomentumTask
 
 GAIN = 7.0  # K [1/s], not the default
@@ -29,7 +28,7 @@ def test_force_map_is_the_moment_about_the_com(truth, make_ctx, stance):
     q, v = perturbed_state(truth, seed=11)
     rng = np.random.default_rng(12)
     f = _forces(rng, stance)
-    ctx = make_ctx(q, v, StepReferences(stance=stance))
+    ctx = make_ctx(q, v, reference(stance=stance))
     cols, a, _ = AngularMomentumTask(gain=GAIN).residual(ctx)
     assert cols == ctx.layout.f
     truth.set(q, v)
@@ -49,7 +48,7 @@ def test_force_map_is_the_rate_of_the_centroidal_momentum(truth, make_ctx, stanc
     tau = rng.normal(0.0, 30.0, truth.nu)
     qacc = truth.forward(q, v, tau, stance, f)
     k_dot = truth.rate(truth.angular_momentum, q, v, qacc)
-    _, a, _ = AngularMomentumTask(gain=GAIN).residual(make_ctx(q, v, StepReferences(stance)))
+    _, a, _ = AngularMomentumTask(gain=GAIN).residual(make_ctx(q, v, reference(stance)))
     np.testing.assert_allclose(a @ f.reshape(-1), k_dot, rtol=0,
                                atol=1e-5 * np.abs(k_dot).max())
 
@@ -59,7 +58,7 @@ def test_target_damps_the_angular_momentum(truth, make_ctx):
     truth.set(q, v)
     k = truth.angular_momentum()
     assert np.linalg.norm(k) > 1.0  # a state with real angular momentum
-    ctx = make_ctx(q, v, StepReferences(stance=("left", "right")))
+    ctx = make_ctx(q, v, reference(stance=("left", "right")))
     _, _, b = AngularMomentumTask(gain=GAIN).residual(ctx)
     np.testing.assert_allclose(b, -GAIN * k, rtol=1e-10, atol=1e-10)
     assert b @ k < 0  # k̇ = b decreases ‖k‖
@@ -69,4 +68,4 @@ def test_target_damps_the_angular_momentum(truth, make_ctx):
 
 def test_inactive_without_contacts(truth, make_ctx):
     q, v = perturbed_state(truth, seed=16)
-    assert AngularMomentumTask().residual(make_ctx(q, v, StepReferences(stance=()))) is None
+    assert AngularMomentumTask().residual(make_ctx(q, v, reference(stance=()))) is None

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state, term_value
+from mujoco_truth import perturbed_state, reference, term_value
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import ComAccelerationTask
 
 ACC_DES = np.array([0.4, -0.3, 0.2])  # m/s²
@@ -17,7 +16,7 @@ ACC_DES = np.array([0.4, -0.3, 0.2])  # m/s²
 def test_map_and_target(truth, make_ctx, stance):
     q, v = perturbed_state(truth, seed=17)
     f = np.random.default_rng(18).normal(0.0, 80.0, 12 * len(stance))
-    ctx = make_ctx(q, v, StepReferences(stance=stance, com_acc_des=ACC_DES))
+    ctx = make_ctx(q, v, reference(stance=stance, com_acc_des=ACC_DES))
     cols, a, b = ComAccelerationTask().residual(ctx)
     assert cols == ctx.layout.f
     np.testing.assert_allclose(a @ f, f.reshape(-1, 3).sum(axis=0) / truth.mass, rtol=1e-12)
@@ -28,7 +27,7 @@ def test_standing_still_needs_the_weight_upward(truth, make_ctx):
     """ẍ_des = 0 is met by corner forces carrying m g upward, not downward."""
     q, v = perturbed_state(truth, seed=19)
     stance = ("left", "right")
-    ctx = make_ctx(q, v, StepReferences(stance=stance, com_acc_des=np.zeros(3)))
+    ctx = make_ctx(q, v, reference(stance=stance, com_acc_des=np.zeros(3)))
     term = ComAccelerationTask().residual(ctx)
     up = np.zeros(ctx.layout.n)
     up[ctx.layout.f] = np.tile([0.0, 0.0, truth.mass * -truth.gravity[2] / 8.0], 8)
@@ -48,12 +47,12 @@ def test_residual_is_the_com_acceleration_error_of_the_dynamics(truth, make_ctx)
     qacc = truth.forward(q, v, tau, stance, f)
     com_acc = truth.rate(lambda: truth.com_jac() @ truth.d.qvel, q, v, qacc)
     _, a, b = ComAccelerationTask().residual(
-        make_ctx(q, v, StepReferences(stance=stance, com_acc_des=ACC_DES)))
+        make_ctx(q, v, reference(stance=stance, com_acc_des=ACC_DES)))
     np.testing.assert_allclose(a @ f.reshape(-1) - b, com_acc - ACC_DES, rtol=0, atol=1e-5)
 
 
 def test_inactive_without_target_or_contacts(truth, make_ctx):
     q, v = perturbed_state(truth, seed=22)
     task = ComAccelerationTask()
-    assert task.residual(make_ctx(q, v, StepReferences(stance=("left",)))) is None
-    assert task.residual(make_ctx(q, v, StepReferences(stance=(), com_acc_des=ACC_DES))) is None
+    assert task.residual(make_ctx(q, v, reference(stance=("left",)))) is None
+    assert task.residual(make_ctx(q, v, reference(stance=(), com_acc_des=ACC_DES))) is None

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state, term_value
+from mujoco_truth import perturbed_state, reference, term_value
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import ComInputTask
 
 U2_DES = np.array([0.12, -0.05, 0.03])  # m/s
@@ -14,7 +13,7 @@ U2_DES = np.array([0.12, -0.05, 0.03])  # m/s
 
 def test_identity_on_u2_with_target_u2_des(truth, make_ctx):
     q, v = perturbed_state(truth, seed=23)
-    ctx = make_ctx(q, v, StepReferences(stance=("left", "right"), u2_des=U2_DES),
+    ctx = make_ctx(q, v, reference(stance=("left", "right"), u2_des=U2_DES),
                    with_tau=False)
     cols, a, b = ComInputTask(weight=3.0).residual(ctx)
     assert a is None
@@ -34,6 +33,6 @@ def test_identity_on_u2_with_target_u2_des(truth, make_ctx):
 def test_inactive_without_u2_or_target(truth, make_ctx):
     q, v = perturbed_state(truth, seed=25)
     task = ComInputTask()
-    assert task.residual(make_ctx(q, v, StepReferences(stance=("left",)))) is None
-    refs = StepReferences(stance=("left",), u2_des=U2_DES)
+    assert task.residual(make_ctx(q, v, reference(stance=("left",)))) is None
+    refs = reference(stance=("left",), u2_des=U2_DES)
     assert task.residual(make_ctx(q, v, refs, with_u2=False)) is None

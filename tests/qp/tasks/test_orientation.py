@@ -6,9 +6,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state, rotvec_matrix, rotvec_of
+from mujoco_truth import StepInput, perturbed_state, reference, rotvec_matrix, rotvec_of
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import TorsoOrientationTask, rotation_error
 
 GAINS = {"kp": 130.0, "kd": 17.0}  # not the defaults
@@ -27,9 +26,9 @@ def test_rotation_error_is_the_rotation_taking_r_to_r_des(theta):
     np.testing.assert_allclose(rotation_error(r, r), np.zeros(3), atol=1e-15)
 
 
-def _refs(truth) -> StepReferences:
-    return StepReferences(stance=("left", "right"),
-                          torso_rot=rotvec_matrix(THETA) @ truth.torso_rot())
+def _refs(truth) -> StepInput:
+    return reference(stance=("left", "right"),
+                     torso_rot=rotvec_matrix(THETA) @ truth.torso_rot())
 
 
 def test_target_is_pd_on_the_torso_orientation(truth, make_ctx):
@@ -62,13 +61,13 @@ def test_feedback_turns_the_torso_toward_its_target(truth, make_ctx):
     q, _ = perturbed_state(truth, seed=7)
     v = np.zeros(truth.nv)
     truth.set(q, v)
-    refs = _refs(truth)
-    _, a, b = TorsoOrientationTask(**GAINS).residual(make_ctx(q, v, refs))
+    step = _refs(truth)
+    _, a, b = TorsoOrientationTask(**GAINS).residual(make_ctx(q, v, step))
     qdd = np.linalg.lstsq(a, b, rcond=None)[0]
     dt = 0.05
     q1 = q.copy()
     mujoco.mj_integratePos(truth.m, q1, 0.5 * dt * qdd, dt)
     truth.set(q1, v)
-    err = np.linalg.norm(rotvec_of(refs.torso_rot @ truth.torso_rot().T))
+    err = np.linalg.norm(rotvec_of(step[0].torso_rot @ truth.torso_rot().T))
     truth.set(q, v)
     assert err < 0.9 * np.linalg.norm(THETA)

@@ -4,9 +4,8 @@ description's nominal joint positions (looked up by joint name in MuJoCo's model
 from __future__ import annotations
 
 import numpy as np
-from mujoco_truth import perturbed_state
+from mujoco_truth import perturbed_state, reference
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import PostureTask
 
 GAINS = {"kp": 43.0, "kd": 11.0}  # not the defaults
@@ -14,7 +13,7 @@ GAINS = {"kp": 43.0, "kd": 11.0}  # not the defaults
 
 def test_target_is_pd_toward_the_nominal_posture(truth, make_ctx):
     q, v = perturbed_state(truth, seed=8, q_scale=0.1)
-    ctx = make_ctx(q, v, StepReferences(stance=("left", "right")))
+    ctx = make_ctx(q, v, reference(stance=("left", "right")))
     cols, a, b = PostureTask(**GAINS).residual(ctx)
     assert a is None  # identity on the joint accelerations
     assert (cols.start, cols.stop) == (ctx.layout.qdd.start + 6, ctx.layout.qdd.stop)
@@ -25,7 +24,7 @@ def test_target_is_pd_toward_the_nominal_posture(truth, make_ctx):
 def test_at_rest_the_target_points_back_to_the_nominal_posture(truth, make_ctx):
     q, _ = perturbed_state(truth, seed=9, q_scale=0.1)
     v = np.zeros(truth.nv)
-    ctx = make_ctx(q, v, StepReferences(stance=("left", "right")))
+    ctx = make_ctx(q, v, reference(stance=("left", "right")))
     _, _, b = PostureTask(**GAINS).residual(ctx)
     q_err = truth.q_nominal[7:] - q[7:]
     assert np.all(np.sign(b) == np.sign(q_err))
@@ -37,7 +36,7 @@ def test_at_rest_the_target_points_back_to_the_nominal_posture(truth, make_ctx):
 
 def test_gains_scale_their_terms(truth, make_ctx):
     q, v = perturbed_state(truth, seed=10, q_scale=0.1)
-    ctx = make_ctx(q, v, StepReferences(stance=("left",)))
+    ctx = make_ctx(q, v, reference(stance=("left",)))
     base = PostureTask(**GAINS).residual(ctx)[2]
     b_kp = PostureTask(kp=3 * GAINS["kp"], kd=GAINS["kd"]).residual(ctx)[2]
     b_kd = PostureTask(kp=GAINS["kp"], kd=3 * GAINS["kd"]).residual(ctx)[2]

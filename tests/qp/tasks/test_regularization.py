@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state, term_value
+from mujoco_truth import perturbed_state, reference, term_value
 
-from anchorwbc.qp.context import StepReferences
 from anchorwbc.qp.tasks import Regularization
 
 STANCE = ("left", "right")
@@ -15,7 +14,7 @@ STANCE = ("left", "right")
 @pytest.mark.parametrize("block", ["qdd", "tau", "f", "u2"])
 def test_identity_on_its_block(truth, make_ctx, block):
     q, v = perturbed_state(truth, seed=26)
-    ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=True)
+    ctx = make_ctx(q, v, reference(stance=STANCE), with_tau=True)
     cols, a, b = Regularization(block, 1e-3).residual(ctx)
     assert cols == getattr(ctx.layout, block) and a is None and b is None
     x = np.random.default_rng(27).normal(size=ctx.layout.n)
@@ -29,7 +28,7 @@ def test_eliminated_tau_is_regularised_through_the_dynamics(truth, make_ctx):
     tau = rng.normal(0.0, 40.0, truth.nu)
     f = rng.normal(0.0, 50.0, (2, 4, 3))
     qacc = truth.forward(q, v, tau, STANCE, f)
-    ctx = make_ctx(q, v, StepReferences(stance=STANCE), with_tau=False)
+    ctx = make_ctx(q, v, reference(stance=STANCE), with_tau=False)
     lay = ctx.layout
     x = np.zeros(lay.n)
     x[lay.qdd], x[lay.f] = qacc, f.reshape(-1)
@@ -43,5 +42,5 @@ def test_eliminated_tau_is_regularised_through_the_dynamics(truth, make_ctx):
 @pytest.mark.parametrize(("block", "options"), [("tau0", {}), ("u2", {"with_u2": False})])
 def test_empty_block_is_inactive(truth, make_ctx, block, options):
     q, v = perturbed_state(truth, seed=30)
-    ctx = make_ctx(q, v, StepReferences(stance=STANCE), **options)
+    ctx = make_ctx(q, v, reference(stance=STANCE), **options)
     assert Regularization(block, 1.0).residual(ctx) is None

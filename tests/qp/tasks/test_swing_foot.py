@@ -6,9 +6,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from mujoco_truth import perturbed_state, rotvec_matrix, rotvec_of
+from mujoco_truth import perturbed_state, reference, rotvec_matrix, rotvec_of
 
-from anchorwbc.qp.context import StepReferences, SwingTarget
+from anchorwbc.qp.context import SwingTarget
 from anchorwbc.qp.tasks import SwingFootTask
 
 GAINS = {"kp": 310.0, "kd": 37.0, "kp_rot": 170.0, "kd_rot": 23.0}  # not the defaults
@@ -44,7 +44,7 @@ def test_target_acceleration_is_pd_on_the_sole_pose(truth, make_ctx, side):
     q, v = perturbed_state(truth, seed=1)
     truth.set(q, v)
     stance = tuple(s for s in ("left", "right") if s != side)
-    refs = StepReferences(stance=stance, swing={side: _target(truth, side)})
+    refs = reference(stance=stance, swing={side: _target(truth, side)})
     ctx = make_ctx(q, v, refs)
     cols, a, b = SwingFootTask(**GAINS).residual(ctx)
     assert cols == ctx.layout.qdd
@@ -56,7 +56,7 @@ def test_each_gain_scales_its_own_error_term(truth, make_ctx):
     q, v = perturbed_state(truth, seed=2)
     truth.set(q, v)
     twist = truth.site_jac("right") @ v
-    refs = StepReferences(stance=("left",), swing={"right": _target(truth, "right")})
+    refs = reference(stance=("left",), swing={"right": _target(truth, "right")})
     ctx = make_ctx(q, v, refs)
     base = SwingFootTask(**GAINS).residual(ctx)[2]
     # the error each gain multiplies (zero in the other block)
@@ -76,7 +76,7 @@ def test_feedback_moves_the_foot_toward_its_target(truth, make_ctx):
     v = np.zeros(truth.nv)
     truth.set(q, v)
     target = _target(truth, "right", moving=False)
-    refs = StepReferences(stance=("left",), swing={"right": target})
+    refs = reference(stance=("left",), swing={"right": target})
     ctx = make_ctx(q, v, refs)
     _, a, b = SwingFootTask(**GAINS).residual(ctx)
     # at rest, the target acceleration points along the errors with the gains as factors
@@ -101,11 +101,11 @@ def test_stance_feet_are_not_tracked_and_two_swing_feet_stack(truth, make_ctx):
     swing = {"right": _target(truth, "right"), "left": _target(truth, "left")}
     task = SwingFootTask(**GAINS)
     # a target for a stance foot is ignored
-    assert task.residual(make_ctx(q, v, StepReferences(stance=("left", "right"),
-                                                       swing=swing))) is None
-    assert task.residual(make_ctx(q, v, StepReferences(stance=("left",)))) is None
+    assert task.residual(make_ctx(q, v, reference(stance=("left", "right"),
+                                                  swing=swing))) is None
+    assert task.residual(make_ctx(q, v, reference(stance=("left",)))) is None
     # flight: both feet, rows in the order of the targets
-    cols, a, b = task.residual(make_ctx(q, v, StepReferences(stance=(), swing=swing)))
+    cols, a, b = task.residual(make_ctx(q, v, reference(stance=(), swing=swing)))
     truth.set(q, v)
     np.testing.assert_allclose(a, np.vstack([truth.site_jac("right"), truth.site_jac("left")]),
                                atol=1e-12)

@@ -73,4 +73,4 @@ class FrictionConstraint:
 
 
 def _load(ctx: QPContext, side: str) -> float:
-    return min(max(float(ctx.refs.load.get(side, 1.0)), 0.0), 1.0)
+    return min(max(float(ctx.ref.load.get(side, 1.0)), 0.0), 1.0)

@@ -25,12 +25,12 @@ class ComAccelerationTask:
         self._a: dict[tuple[int, float], np.ndarray] = {}  # constant per layout
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
-        if ctx.refs.com_acc_des is None or not ctx.layout.stance:
+        if ctx.targets.com_acc_des is None or not ctx.layout.stance:
             return None
         key = (ctx.layout.num_corners, ctx.model.mass)
         if key not in self._a:
             self._a[key] = np.tile(np.eye(3) / ctx.model.mass, (1, ctx.layout.num_corners))
-        b = np.asarray(ctx.refs.com_acc_des) + _G_UP
+        b = np.asarray(ctx.targets.com_acc_des) + _G_UP
         return ctx.layout.f, self._a[key], b
 
 

@@ -17,6 +17,6 @@ class ComInputTask:
     name: ClassVar[str] = "CoM-model input (15)"
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
-        if ctx.refs.u2_des is None or ctx.layout.u2.stop == ctx.layout.u2.start:
+        if ctx.targets.u2_des is None or ctx.layout.u2.stop == ctx.layout.u2.start:
             return None
-        return ctx.layout.u2, None, np.asarray(ctx.refs.u2_des, dtype=float)
+        return ctx.layout.u2, None, np.asarray(ctx.targets.u2_des, dtype=float)

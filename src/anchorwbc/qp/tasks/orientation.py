@@ -36,6 +36,6 @@ class TorsoOrientationTask:
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         torso = ctx.model.torso
-        err = rotation_error(ctx.refs.torso_rot, torso.rot, self._err, self._quat)
+        err = rotation_error(ctx.ref.torso_rot, torso.rot, self._err, self._quat)
         acc = self.kp * err - (self.kd * torso.vel[3:6] + torso.jdot_v[3:6])
         return ctx.layout.qdd, torso.jac[3:6], acc

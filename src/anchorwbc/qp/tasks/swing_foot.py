@@ -30,7 +30,7 @@ class SwingFootTask:
         self._quat = np.empty(4)
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
-        swing = [(s, t) for s, t in ctx.refs.swing.items() if s not in ctx.layout.stance]
+        swing = [(s, t) for s, t in ctx.ref.swing.items() if s not in ctx.layout.stance]
         if not swing:
             return None
         if len(swing) == 1:  # walking: one swing foot
