@@ -100,3 +100,28 @@ def test_controller_logs_the_certificates_of_its_state(robot, model):
     ot = cert.other_terms(v, e, log["u2"], model.J, jbar, model.bias - model.tau_g, kd, KAPPA,
                           ctrl.alpha, model.mass)
     assert log["ot"] == pytest.approx(ot, rel=1e-9)
+
+
+def test_scalar_certificates_equal_the_reference_definitions(model):
+    """storage_of, hamiltonian_of, supply_of, internal_power_of and other_terms_of (from the
+    step's scalar products) equal the vector definitions (9), (10), (13) and OT."""
+    rng = np.random.default_rng(5)
+    kd = np.full(model.nv, KD)
+    for _ in range(20):
+        q, v = random_state(model, rng)
+        model.update(q, v)
+        alpha, _ = _alpha(model)
+        e, u2 = rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.3, 3)
+        jbar = np.linalg.solve(model.M, model.J.T) * model.mass
+        cv = model.bias - model.tau_g
+        p = cert.step_products(v, e, u2, model.M, model.J, jbar, cv, kd)
+        assert cert.storage_of(p, KAPPA, alpha, model.mass) == pytest.approx(
+            cert.storage(v, model.M, model.J, e, KAPPA, alpha, model.mass), rel=1e-12)
+        assert cert.hamiltonian_of(p, KAPPA) == pytest.approx(
+            cert.hamiltonian(v, model.M, e, KAPPA), rel=1e-12)
+        assert cert.supply_of(p, KAPPA) == pytest.approx(
+            cert.supply_rate(v, e, u2, model.J, kd, KAPPA), rel=1e-10, abs=1e-9)
+        assert cert.internal_power_of(p, 3.0) == pytest.approx(3.0 - v @ (kd * v), rel=1e-12)
+        ot = cert.other_terms(v, e, u2, model.J, jbar, cv, kd, KAPPA, alpha, model.mass)
+        assert cert.other_terms_of(p, KAPPA, alpha, model.mass) == pytest.approx(
+            ot, rel=1e-9, abs=1e-9 * (1.0 + abs(p.jkdv_u2) / KAPPA))

@@ -96,6 +96,63 @@ def precision(ot_max: float, alpha: float, kappa: float, beta_min: float) -> flo
     return float(np.sqrt(max(ot_max, 0.0) / (2.0 * alpha * kappa * beta_min)))
 
 
+@dataclass(frozen=True, slots=True)
+class StepProducts:
+    """The scalar products one control step's certificates are made of (e = y1 − y2,
+    J̄ = M⁻¹JᵀΛ, B = K_D Jᵀ, C v = h − τ_g); :func:`step_products` forms them from vectors,
+    a controller may pass its own (already computed) ones."""
+
+    vmv: float  # vᵀ M v [J] (twice the kinetic energy)
+    ee: float  # eᵀ e [m²]
+    jv_e: float  # (J v)ᵀ e [m²/s]
+    u2_e: float  # u2ᵀ e [m²/s]
+    jv_u2: float  # (J v)ᵀ u2 [m²/s²]
+    jkdv_u2: float  # (J K_D v)ᵀ u2 [W]
+    vkdv: float  # vᵀ K_D v [W]
+    e_jbar_b_u2: float  # eᵀ J̄ᵀ B u2
+    kdv_cv_jbar_e: float  # (K_D v + C v)ᵀ J̄ e
+
+
+def step_products(v: np.ndarray, e: np.ndarray, u2: np.ndarray, M: np.ndarray,
+                  J: np.ndarray, jbar: np.ndarray, coriolis: np.ndarray,
+                  kd: np.ndarray) -> StepProducts:
+    """The :class:`StepProducts` of (v, e, u2) at the configuration of (M, J, J̄, C v)."""
+    jv, kdv = J @ v, kd * v
+    return StepProducts(
+        vmv=float(v @ M @ v), ee=float(e @ e), jv_e=float(jv @ e), u2_e=float(u2 @ e),
+        jv_u2=float(jv @ u2), jkdv_u2=float(J @ kdv @ u2), vkdv=float(v @ kdv),
+        e_jbar_b_u2=float(e @ (jbar.T @ (kd[:, None] * J.T)) @ u2),
+        kdv_cv_jbar_e=float((kdv + coriolis) @ (jbar @ e)))
+
+
+def storage_of(p: StepProducts, kappa: float, alpha: float, mass: float) -> float:
+    """V of eq. (9) with Λ = m I [m²]: vᵀMv/2κ + ‖e‖² + α m (Jv)ᵀe."""
+    return p.vmv / (2.0 * kappa) + p.ee + alpha * mass * p.jv_e
+
+
+def hamiltonian_of(p: StepProducts, kappa: float) -> float:
+    """H of eq. (10) [J]: ½ vᵀMv + κ‖e‖²."""
+    return 0.5 * p.vmv + kappa * p.ee
+
+
+def supply_of(p: StepProducts, kappa: float) -> float:
+    """The supply (J K_D v − 2κ e)ᵀ u2 of (13) [W] (cf. :func:`supply_rate`)."""
+    return p.jkdv_u2 - 2.0 * kappa * p.u2_e
+
+
+def internal_power_of(p: StepProducts, p_null: float) -> float:
+    """p_int = vᵀNᵀτ0 − vᵀK_D v of (13) [W] from the null-space power p_null = vᵀNᵀτ0."""
+    return p_null - p.vkdv
+
+
+def other_terms_of(p: StepProducts, kappa: float, alpha: float, mass: float) -> float:
+    """OT of the proof of Theorem 1 with τ_ext = 0 (cf. :func:`other_terms`): z1ᵀe + z2ᵀu2,
+    z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv."""
+    return (-2.0 * p.u2_e + alpha * mass * (1.0 + 2.0 * alpha * kappa) * p.jv_e
+            + alpha * (p.e_jbar_b_u2 - p.kdv_cv_jbar_e)
+            + p.jkdv_u2 / kappa - alpha * mass * p.jv_u2)
+
+
 def _finite(x: float) -> float | None:
     x = float(x)
     return x if np.isfinite(x) else None

@@ -145,39 +145,42 @@ class ProposedController(WholeBodyController):
         return log
 
     def _certificates(self, ctx: QPContext, u2: np.ndarray, x: np.ndarray) -> dict:
-        """The certificates of this step, from quantities already computed; the reference
-        definitions are in :mod:`anchorwbc.certificates` (tests compare the two)."""
-        model, lay, kc, e = self.model, ctx.layout, self.config.kappa, self._e
-        v, mass, alpha, jac = model.v, model.mass, self.alpha, model.J
-        vmv = float(v.dot(model.M.dot(v)))
-        jv = jac.dot(v)
-        ee, jve, ue, jvu = float(e.dot(e)), float(jv.dot(e)), float(u2.dot(e)), float(jv.dot(u2))
+        """The certificates (9), (10), (12), (13) of this step by the scalar functions of
+        :mod:`anchorwbc.certificates`, from products of quantities already computed (tests
+        compare them with the module's reference definitions)."""
+        model, lay, kc, alpha = self.model, ctx.layout, self.config.kappa, self.alpha
+        terms, prod = ctx.interface, self._products(u2)
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        terms = ctx.interface
         du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
-        p_null = float(v.dot(du))
-        kdv = self.kd * v
-        jkdv_u = float(jac.dot(kdv).dot(u2))
+        p_null = float(model.v.dot(du))
         if self._full:
-            residual = du - nullspace_projector_t(jac, terms.jbar_t) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(model.J, terms.jbar_t) @ x[lay.tau0]
         else:
             residual = terms.jbar_t.dot(du)
-        # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms: z1ᵀe + z2ᵀu2 with
-        # z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv
-        cv = model.bias - model.tau_g  # C v
-        ot = (-2.0 * ue + alpha * mass * (1.0 + 2.0 * alpha * kc) * jve
-              + alpha * float(e.dot(self._jb_b.dot(u2)) - (kdv + cv).dot(self._jbar.dot(e)))
-              + jkdv_u / kc - alpha * mass * jvu)
         return {
             "y1_est": model.com.copy(), "y2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
-            "V": vmv / (2.0 * kc) + ee + alpha * mass * jve,  # (9)
-            "H": 0.5 * vmv + kc * ee,  # (10)
-            "output_error": float(np.sqrt(ee)),
+            "V": cert.storage_of(prod, kc, alpha, model.mass),  # (9)
+            "H": cert.hamiltonian_of(prod, kc),  # (10)
+            "output_error": float(np.sqrt(prod.ee)),
             "p_null": p_null,
-            "p_int": p_null - float(v.dot(kdv)),
-            "supply": jkdv_u - 2.0 * kc * ue,
-            "ot": ot,
+            "p_int": cert.internal_power_of(prod, p_null),  # (13)
+            "supply": cert.supply_of(prod, kc),  # (13)
+            "ot": cert.other_terms_of(prod, kc, alpha, model.mass),  # for (12)
             "interface_residual": float(np.abs(residual).max()),
         }
+
+    def _products(self, u2: np.ndarray) -> cert.StepProducts:
+        """The step's :class:`~anchorwbc.certificates.StepProducts`, reusing J̄ and J̄ᵀK_DJᵀ of
+        :meth:`prepare`."""
+        model, e = self.model, self._e
+        v = model.v
+        jv, kdv = model.J.dot(v), self.kd * v
+        cv = model.bias - model.tau_g  # C v
+        return cert.StepProducts(
+            vmv=float(v.dot(model.M.dot(v))), ee=float(e.dot(e)), jv_e=float(jv.dot(e)),
+            u2_e=float(u2.dot(e)), jv_u2=float(jv.dot(u2)),
+            jkdv_u2=float(model.J.dot(kdv).dot(u2)), vkdv=float(v.dot(kdv)),
+            e_jbar_b_u2=float(e.dot(self._jb_b.dot(u2))),
+            kdv_cv_jbar_e=float((kdv + cv).dot(self._jbar.dot(e))))
