@@ -96,7 +96,7 @@ def precision(ot_max: float, alpha: float, kappa: float, beta_min: float) -> flo
     return float(np.sqrt(max(ot_max, 0.0) / (2.0 * alpha * kappa * beta_min)))
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class StepProducts:
     """The scalar products one control step's certificates are made of (e = y1 − y2,
     J̄ = M⁻¹JᵀΛ, B = K_D Jᵀ, C v = h − τ_g); :func:`step_products` forms them from vectors,

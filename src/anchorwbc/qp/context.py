@@ -73,24 +73,28 @@ class QPContext:
         for side in lay.stance:
             np.negative(self.contact_jacobian_t(side)[dofs], out=rows[:, lay.foot_forces(side)])
 
-    def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
+    def tau_affine(self, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
 
         With τ a decision variable T selects it; otherwise τ follows from the actuated rows
         of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f.  Formed once per
-        step (cached): the torque limits (21) write these rows, :meth:`torques` applies
-        them to the solution."""
-        if self._tau_map is None:
-            lay = self.layout
-            t = np.zeros((lay.nu, lay.n))
+        step and cached: the torque limits (21) pass their rows of the QP as ``out`` (a
+        (nu, n) buffer that is zero outside T's fixed sparsity pattern), so T is written
+        there in place, and :meth:`torques` applies the same T to the solution."""
+        if self._tau_map is not None:
+            if out is not None and out is not self._tau_map[0]:
+                np.copyto(out, self._tau_map[0])
+            return self._tau_map
+        lay = self.layout
+        t = np.zeros((lay.nu, lay.n)) if out is None else out
+        if lay.with_tau:
+            t[:, lay.tau] = np.eye(lay.nu)
             t0 = np.zeros(lay.nu)
-            if lay.with_tau:
-                t[:, lay.tau] = np.eye(lay.nu)
-            else:
-                nb = lay.nv - lay.nu
-                self.write_dynamics_rows(t, slice(nb, lay.nv))
-                t0[:] = self.passive[nb:]
-            self._tau_map = (t, t0)
+        else:
+            nb = lay.nv - lay.nu
+            self.write_dynamics_rows(t, slice(nb, lay.nv))
+            t0 = self.passive[nb:]
+        self._tau_map = (t, t0)
         return self._tau_map
 
     def torques(self, x: np.ndarray) -> np.ndarray:

@@ -27,8 +27,7 @@ class TorqueLimits:
         """Rows τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f of (17), τ_min − t0 ≤ · ≤ τ_max − t0."""
         if ctx.layout.with_tau:
             return
-        t, t0 = ctx.tau_affine()
-        rows[:] = t
+        _, t0 = ctx.tau_affine(out=rows)  # T written into the rows in place
         tau_max = self.scale * ctx.model.tau_max
         np.subtract(-tau_max, t0, out=lo)
         np.subtract(tau_max, t0, out=hi)
