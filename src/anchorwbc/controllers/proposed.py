@@ -27,8 +27,12 @@ from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
 from anchorwbc.model import NominalModel
-from anchorwbc.qp.constraints import InterfaceConstraint, nullspace_projector_t
-from anchorwbc.qp.context import QPContext, StepReferences
+from anchorwbc.qp.constraints import (
+    InterfaceConstraint,
+    InterfaceTerms,
+    nullspace_projector_t,
+)
+from anchorwbc.qp.context import QPContext, StepTargets
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPResult
 from anchorwbc.qp.tasks import ComInputTask, Regularization
@@ -117,7 +121,8 @@ class ProposedController(WholeBodyController):
                                               self.model.M, self.model.J)
         self.alpha = self.config.alpha_fraction * self.alpha_bounds.upper
 
-    def prepare(self, ref: ControlReference) -> tuple[StepReferences, dict]:
+    def prepare(self, ref: ControlReference) -> tuple[StepTargets, InterfaceTerms]:
+        """u2_des of (4) and the interface (8)'s terms at this step's state."""
         model = self.model
         x2 = self.com_model.x2
         self._x2 = x2.copy()
@@ -128,9 +133,8 @@ class ProposedController(WholeBodyController):
         self._jbar = model.solve_M(model.J.T) * model.mass  # (nv, 3)
         jbar_t = self._jbar.T
         self._jb_b = jbar_t.dot(uv_b)  # J̄ᵀ K_D Jᵀ (3, 3)
-        refs = StepReferences(stance=ref.stance, u2_des=self._u2_des, torso_rot=ref.torso_rot,
-                              swing=ref.swing, load=ref.load)
-        return refs, {"uv_a": uv_a, "uv_B": uv_b, "jbar_t": jbar_t, "jbar_uv_B": self._jb_b}
+        terms = InterfaceTerms(uv_a, uv_b, jbar_t, self.kd, self._jb_b)
+        return StepTargets(u2_des=self._u2_des), terms
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()
@@ -141,38 +145,42 @@ class ProposedController(WholeBodyController):
         return log
 
     def _certificates(self, ctx: QPContext, u2: np.ndarray, x: np.ndarray) -> dict:
-        """The certificates of this step, from quantities already computed; the reference
-        definitions are in :mod:`anchorwbc.certificates` (tests compare the two)."""
-        model, lay, kc, e = self.model, ctx.layout, self.config.kappa, self._e
-        v, mass, alpha, jac = model.v, model.mass, self.alpha, model.J
-        vmv = float(v.dot(model.M.dot(v)))
-        jv = jac.dot(v)
-        ee, jve, ue, jvu = float(e.dot(e)), float(jv.dot(e)), float(u2.dot(e)), float(jv.dot(u2))
+        """The certificates (9), (10), (12), (13) of this step by the scalar functions of
+        :mod:`anchorwbc.certificates`, from products of quantities already computed (tests
+        compare them with the module's reference definitions)."""
+        model, lay, kc, alpha = self.model, ctx.layout, self.config.kappa, self.alpha
+        terms, prod = ctx.interface, self._products(u2)
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        du = model.M.dot(x[lay.qdd]) + ctx.passive - ctx.uv_a - ctx.uv_B.dot(u2)
-        p_null = float(v.dot(du))
-        kdv = self.kd * v
-        jkdv_u = float(jac.dot(kdv).dot(u2))
+        du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
+        p_null = float(model.v.dot(du))
         if self._full:
-            residual = du - nullspace_projector_t(jac, ctx.jbar_t) @ x[lay.tau0]
+            residual = du - nullspace_projector_t(model.J, terms.jbar_t) @ x[lay.tau0]
         else:
-            residual = ctx.jbar_t.dot(du)
-        # OT of Theorem 1's proof (τ_ext = 0), cf. certificates.other_terms: z1ᵀe + z2ᵀu2 with
-        # z1 = −2u2 + αm(1 + 2ακ) Jv + α J̄ᵀ(K_D Jᵀu2 − K_D v − C v), z2 = J K_D v/κ − αm Jv
-        cv = model.bias - model.tau_g  # C v
-        ot = (-2.0 * ue + alpha * mass * (1.0 + 2.0 * alpha * kc) * jve
-              + alpha * float(e.dot(self._jb_b.dot(u2)) - (kdv + cv).dot(self._jbar.dot(e)))
-              + jkdv_u / kc - alpha * mass * jvu)
+            residual = terms.jbar_t.dot(du)
         return {
             "y1_est": model.com.copy(), "y2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
-            "V": vmv / (2.0 * kc) + ee + alpha * mass * jve,  # (9)
-            "H": 0.5 * vmv + kc * ee,  # (10)
-            "output_error": float(np.sqrt(ee)),
+            "V": cert.storage_of(prod, kc, alpha, model.mass),  # (9)
+            "H": cert.hamiltonian_of(prod, kc),  # (10)
+            "output_error": float(np.sqrt(prod.ee)),
             "p_null": p_null,
-            "p_int": p_null - float(v.dot(kdv)),
-            "supply": jkdv_u - 2.0 * kc * ue,
-            "ot": ot,
+            "p_int": cert.internal_power_of(prod, p_null),  # (13)
+            "supply": cert.supply_of(prod, kc),  # (13)
+            "ot": cert.other_terms_of(prod, kc, alpha, model.mass),  # for (12)
             "interface_residual": float(np.abs(residual).max()),
         }
+
+    def _products(self, u2: np.ndarray) -> cert.StepProducts:
+        """The step's :class:`~anchorwbc.certificates.StepProducts`, reusing J̄ and J̄ᵀK_DJᵀ of
+        :meth:`prepare`."""
+        model, e = self.model, self._e
+        v = model.v
+        jv, kdv = model.J.dot(v), self.kd * v
+        cv = model.bias - model.tau_g  # C v
+        return cert.StepProducts(
+            vmv=float(v.dot(model.M.dot(v))), ee=float(e.dot(e)), jv_e=float(jv.dot(e)),
+            u2_e=float(u2.dot(e)), jv_u2=float(jv.dot(u2)),
+            jkdv_u2=float(model.J.dot(kdv).dot(u2)), vkdv=float(v.dot(kdv)),
+            e_jbar_b_u2=float(e.dot(self._jb_b.dot(u2))),
+            kdv_cv_jbar_e=float((kdv + cv).dot(self._jbar.dot(e))))

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.layout import VariableLayout
+
+if TYPE_CHECKING:
+    from anchorwbc.controllers.base import ControlReference
+    from anchorwbc.qp.constraints.interface import InterfaceTerms
 
 
 @dataclass
@@ -22,34 +27,30 @@ class SwingTarget:
     ang_acc: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad/s^2
 
 
-@dataclass
-class StepReferences:
-    """References for one control step."""
+@dataclass(slots=True)
+class StepTargets:
+    """The controller's own targets of one step, derived from the planner's
+    :class:`~anchorwbc.controllers.base.ControlReference` (None where a controller has none)."""
 
-    stance: tuple[str, ...]
     u2_des: np.ndarray | None = None  # m/s, eq. (4) (proposed controller)
     com_acc_des: np.ndarray | None = None  # m/s^2, eq. (22) (standard controller)
-    torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))
-    swing: dict[str, SwingTarget] = field(default_factory=dict)
-    # scale in [0, 1] of each stance foot's normal-force bound (contact blending)
-    load: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(slots=True)
 class QPContext:
-    """Model terms, interface terms and references shared by all tasks and constraints."""
+    """Model terms, interface terms and references shared by all tasks and constraints.
+
+    ``ref`` is the planner's reference of the step as the controller received it (stance,
+    swing targets, contact blending ``load``, torso orientation); ``targets`` the
+    controller's own targets (u2_des of (4) or the CoM acceleration of (22))."""
 
     model: NominalModel
     layout: VariableLayout
-    refs: StepReferences
-    # energy-shaping interface, eq. (8): u_V = uv_a + uv_B u2
-    uv_a: np.ndarray | None = None
-    uv_B: np.ndarray | None = None
-    # J̄^T = Λ J M^{-1} (3, nv), the dynamically consistent generalized inverse's transpose
-    jbar_t: np.ndarray | None = None
-    jbar_uv_B: np.ndarray | None = None  # J̄^T uv_B (3, 3): the reduced (18)'s u2 block
+    ref: ControlReference
+    targets: StepTargets = field(default_factory=StepTargets)
+    # the energy-shaping interface (8), read by (18) and the passivity row (proposed only)
+    interface: InterfaceTerms | None = None
     passive: np.ndarray | None = None  # h + D v [N, N m] (bias and joint friction)
-    kd: np.ndarray | None = None  # K_D of (8), diagonal (nv,) [N s/m, N m s/rad]: passivity row
     _tau_map: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
@@ -72,20 +73,35 @@ class QPContext:
         for side in lay.stance:
             np.negative(self.contact_jacobian_t(side)[dofs], out=rows[:, lay.foot_forces(side)])
 
-    def tau_affine(self) -> tuple[np.ndarray, np.ndarray]:
+    def tau_affine(self, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(T, t0) with τ = T x + t0 [N m] for the layout's decision vector x.
 
         With τ a decision variable T selects it; otherwise τ follows from the actuated rows
-        of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f."""
-        if self._tau_map is None:
-            lay = self.layout
-            t = np.zeros((lay.nu, lay.n))
+        of the dynamics (17): τ = M_a v̇ + (h + D v)_a − Σ (J_cᵀ)_a f.  Formed once per
+        step and cached: the torque limits (21) pass their rows of the QP as ``out`` (a
+        (nu, n) buffer that is zero outside T's fixed sparsity pattern), so T is written
+        there in place, and :meth:`torques` applies the same T to the solution."""
+        if self._tau_map is not None:
+            if out is not None and out is not self._tau_map[0]:
+                np.copyto(out, self._tau_map[0])
+            return self._tau_map
+        lay = self.layout
+        t = np.zeros((lay.nu, lay.n)) if out is None else out
+        if lay.with_tau:
+            t[:, lay.tau] = np.eye(lay.nu)
             t0 = np.zeros(lay.nu)
-            if lay.with_tau:
-                t[:, lay.tau] = np.eye(lay.nu)
-            else:
-                nb = lay.nv - lay.nu
-                self.write_dynamics_rows(t, slice(nb, lay.nv))
-                t0[:] = self.passive[nb:]
-            self._tau_map = (t, t0)
+        else:
+            nb = lay.nv - lay.nu
+            self.write_dynamics_rows(t, slice(nb, lay.nv))
+            t0 = self.passive[nb:]
+        self._tau_map = (t, t0)
         return self._tau_map
+
+    def torques(self, x: np.ndarray) -> np.ndarray:
+        """Joint torques τ = T x + t0 [N m] of a solution x (:meth:`tau_affine`; x[τ]
+        itself when τ is a decision variable)."""
+        lay = self.layout
+        if lay.with_tau:
+            return x[lay.tau].copy()
+        t, t0 = self.tau_affine()
+        return t.dot(x) + t0
