@@ -178,3 +178,26 @@ def test_missing_extra_is_one_line_naming_it(without_example_robot_data, capsys)
     assert len(err.splitlines()) == 1
     assert "example-robot-data" in err and 'pip install -e ".[robots]"' in err
     assert main(["config", "show", "walk"]) == 0  # Valkyrie needs no extra
+
+
+def test_robot_from_an_installed_package_by_name(tmp_path):
+    """An installed package registers a robot with an entry point (group anchorwbc.robots)
+    naming its spec: the name then works everywhere a robot is named."""
+    import subprocess
+    import sys
+
+    spec = _write(tmp_path)
+    site = tmp_path / "site"
+    info = site / "toy_robot-0.1.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: toy-robot\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[anchorwbc.robots]\ntoy = toy_robot:SPEC\n")
+    (site / "toy_robot.py").write_text(f"SPEC = {str(spec)!r}\n")
+    code = ("from anchorwbc.config import resolve_command, sets_layer\n"
+            "from anchorwbc.robots import load_robot\n"
+            "t = resolve_command('stand', ['proposed'], [sets_layer(['robot=toy'])])\n"
+            "print(t.robot, len(load_robot('toy').joint_names))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, env={**__import__("os").environ, "PYTHONPATH": str(site)})
+    assert proc.returncode == 0, proc.stderr[-1500:]
+    assert proc.stdout.split() == ["toy", "4"]

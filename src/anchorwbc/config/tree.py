@@ -213,13 +213,17 @@ def _check_finite(value: Any, path: str) -> None:
 
 
 def check_robot(value: Any) -> str:
-    """``robot``: a built-in name, or the path of a robot spec (``.yaml``/``.yml``)."""
+    """``robot``: a built-in name, a robot an installed package registers (entry point group
+    ``anchorwbc.robots``), or the path of a robot spec (``.yaml``/``.yml``)."""
     if isinstance(value, str) and value.endswith((".yaml", ".yml")):
         return value
-    if not isinstance(value, str) or value not in BUILTIN_ROBOTS:
+    from anchorwbc.robots.registry import robot_names  # noqa: PLC0415
+
+    names = robot_names()
+    if not isinstance(value, str) or value not in names:
         raise ConfigError(f"robot = {_show(value)}: unknown robot"
-                          f"{_suggest(str(value), BUILTIN_ROBOTS)}; built-in robots: "
-                          f"{', '.join(BUILTIN_ROBOTS)}, or the path of a robot spec (.yaml)")
+                          f"{_suggest(str(value), names)}; robots: {', '.join(names)}, or "
+                          f"the path of a robot spec (.yaml)")
     return value
 
 

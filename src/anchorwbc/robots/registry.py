@@ -4,7 +4,9 @@
 ``talos`` and ``g1`` from their specs in ``robots/data`` and the URDFs of the
 ``example-robot-data`` package (extra ``[robots]``), read offline from the installed
 package.  Any other value ending in ``.yaml``/``.yml`` is the path of a user's spec
-(:mod:`anchorwbc.robots.spec`).
+(:mod:`anchorwbc.robots.spec`).  An installed package adds a robot by name with an entry
+point in group ``anchorwbc.robots`` whose object is the path of its spec (or a function
+returning it).
 """
 
 from __future__ import annotations
@@ -24,7 +26,26 @@ from anchorwbc.robots.robot import PAPER_TARGET, Robot, RobotDefaults
 from anchorwbc.robots.spec import RobotSpec, RobotSpecError, load_spec
 
 ERD_PREFIX = "example-robot-data:"
+ENTRY_POINT_GROUP = "anchorwbc.robots"
 ERD_EXTRA = 'pip install -e ".[robots]"'
+
+
+def _entry_points() -> dict[str, metadata.EntryPoint]:
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)
+            if ep.name not in BUILTIN_ROBOTS}
+
+
+def robot_names() -> list[str]:
+    """The robots known by name: built-in, then those of installed packages."""
+    return [*BUILTIN_ROBOTS, *sorted(_entry_points())]
+
+
+def _entry_point_spec(name: str) -> Path | None:
+    ep = _entry_points().get(name)
+    if ep is None:
+        return None
+    target = ep.load()
+    return Path(target() if callable(target) else target)
 
 
 def is_spec_path(name: str) -> bool:
@@ -48,6 +69,10 @@ def load_robot(name: str) -> Robot:
         return robot_from_spec(spec, base)
     if is_spec_path(name):
         spec, base = load_spec(name)
+        return robot_from_spec(spec, base)
+    registered = _entry_point_spec(name)
+    if registered is not None:
+        spec, base = load_spec(registered)
         return robot_from_spec(spec, base)
     raise RobotSpecError(f"robot = {name!r}: unknown robot; built-in robots: "
                          f"{', '.join(BUILTIN_ROBOTS)}, or the path of a robot spec (.yaml)")
