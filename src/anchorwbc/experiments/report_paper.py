@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from anchorwbc.paper import COM_HEIGHTS, NOISE_LEVELS
+
 __all__ = [
     "CHECK",
     "CROSS",
@@ -33,8 +35,7 @@ CHECK, CROSS = "✓", "✗"
 
 #: Table I of the paper: (σp [mm], σr [deg], σv [mm/s]) per level and its outcomes.
 PAPER_TABLE_I: dict[str, Any] = {
-    "levels": ((3.0, 0.5, 14.2), (3.7, 0.5, 18.5), (26.0, 0.9, 82.2), (34.9, 0.9, 107.8),
-               (40.0, 1.5, 200.0), (50.0, 1.5, 250.0)),
+    "levels": NOISE_LEVELS,
     OURS: (True, True, True, True, True, False),
     STANDARD: (True, True, True, True, False, False),
 }
@@ -49,7 +50,7 @@ PAPER_TABLE_II: dict[str, dict[str, int]] = {
 
 #: Table III of the paper: ∫τᵀτ dt (×10^5) per CoM height, None = failed (✗).
 PAPER_TABLE_III: dict[str, Any] = {
-    "heights": (0.95, 1.00, 1.02, 1.05),
+    "heights": COM_HEIGHTS,
     OURS: (3.77, 2.88, 2.60, 2.18),
     STANDARD: (3.51, 2.63, None, None),
 }

@@ -42,17 +42,11 @@ import numpy as np
 from anchorwbc.config.tree import ConfigError, RunConfig
 from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.estimation import EstimatorConfig, make_estimator
+from anchorwbc.paper import COM_HEIGHTS, NOISE_LEVELS  # noqa: F401 - re-exported
 from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import TerrainBox
 from anchorwbc.world import Push
-
-NOISE_LEVELS = (  # Table I: (σp [mm], σr [deg], σv [mm/s])
-    (3.0, 0.5, 14.2), (3.7, 0.5, 18.5), (26.0, 0.9, 82.2), (34.9, 0.9, 107.8),
-    (40.0, 1.5, 200.0), (50.0, 1.5, 250.0),
-)
-COM_HEIGHTS = (0.95, 1.00, 1.02, 1.05)  # Table III [m]
-
 
 
 @dataclass(frozen=True)

@@ -25,13 +25,14 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
+from anchorwbc.paper import STAND_TARGET
 from anchorwbc.robots.description import Foot
 from anchorwbc.robots.mjcf import ContactParams, TerrainBox
 
 #: Valkyrie's total mass [kg] (its table's ``total_mass``): the reference of the scaling rule.
 REFERENCE_MASS = 139.4355748
 #: The paper's stand target [m] (feet frame, Fig. 3): Valkyrie's default.
-PAPER_TARGET = (-0.01, 0.05, 0.85)
+PAPER_TARGET = STAND_TARGET
 
 
 class ModelSource(Protocol):
