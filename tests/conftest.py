@@ -80,3 +80,25 @@ def make_ctx(nominal):
     from mujoco_truth import make_context
 
     return lambda q, v, step, **options: make_context(nominal, q, v, step, **options)
+
+
+@pytest.fixture(scope="session")
+def recorded():
+    """(q, v, t, reference, x2) every 4th control step of 2.6 s of the proposed controller's
+    default walk (double support, a lift-off at 1.0 s and single support): recorded states
+    for the formulation and passivity tests."""
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
+
+    world, ctrl, _, _, _, reference = build_walk(walk_tree(controller="proposed"))
+    state = world.state()
+    ctrl.reset(state.q, state.v)
+    states, k = [], 0
+    while world.time < 2.6:
+        state = world.state()
+        ref = reference(state.t, state)
+        if k % 4 == 0:
+            states.append((state.q, state.v, state.t, ref, ctrl.com_model.x2.copy()))
+        out = ctrl.step(state.q, state.v, state.t, ref)
+        world.step(out.tau, 5)
+        k += 1
+    return states

@@ -9,27 +9,6 @@ import pytest
 
 from anchorwbc.controllers import ProposedConfig, StandardConfig, make_controller
 from anchorwbc.model import NominalModel
-from anchorwbc.scenarios.walk import build_walk, walk_tree
-
-
-@pytest.fixture(scope="module")
-def recorded():
-    """(q, v, t, reference, x2) every 4th control step of 2.6 s of walking (double support,
-    a lift-off at 1.0 s and single support)."""
-    world, ctrl, _, _, _, reference = build_walk(walk_tree(controller="proposed"))
-    state = world.state()
-    ctrl.reset(state.q, state.v)
-    states = []
-    k = 0
-    while world.time < 2.6:
-        state = world.state()
-        ref = reference(state.t, state)
-        if k % 4 == 0:
-            states.append((state.q, state.v, state.t, ref, ctrl.com_model.x2.copy()))
-        out = ctrl.step(state.q, state.v, state.t, ref)
-        world.step(out.tau, 5)
-        k += 1
-    return states
 
 
 def _torques(controller, states, x2_fixed=True):

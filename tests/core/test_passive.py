@@ -52,25 +52,6 @@ def test_row_holds_at_every_step_of_a_walk(logs) -> None:
 
 
 # ---------------------------------------------------------------------------- formulations
-@pytest.fixture(scope="module")
-def recorded():
-    """(q, v, t, reference, x2) every 4th control step of 2.6 s of *proposed* walking: the
-    states where proposed's p_int > 0 are those where the passive row is active."""
-    world, ctrl, _, _, _, reference = build_walk(walk_tree(controller="proposed"))
-    state = world.state()
-    ctrl.reset(state.q, state.v)
-    states, k = [], 0
-    while world.time < 2.6:
-        state = world.state()
-        ref = reference(state.t, state)
-        if k % 4 == 0:
-            states.append((state.q, state.v, state.t, ref, ctrl.com_model.x2.copy()))
-        out = ctrl.step(state.q, state.v, state.t, ref)
-        world.step(out.tau, 5)
-        k += 1
-    return states
-
-
 def _replay(controller, states) -> tuple[np.ndarray, np.ndarray]:
     """Torques and logged p_int of ``controller`` on the recorded states (x2 as recorded)."""
     controller.reset(states[0][0], states[0][1])
