@@ -44,6 +44,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from anchorwbc.config.tree import RunConfig
+from anchorwbc.controllers.base import Controller
 
 P_INT_TOL_W = 1e-6  # W: p_int and the slack count as positive above this
 COROLLARY1_TOL_J = 1e-3  # J: documented numerical tolerance of the integral check
@@ -112,6 +113,16 @@ def _slack_figures(slack: np.ndarray | None, tol_w: float) -> dict:
     s = s[np.isfinite(s)]
     return {"passivity_relaxed_steps": int(np.count_nonzero(s > tol_w)),
             "passivity_slack_max_w": float(s.max()) if s.size else 0.0}
+
+
+def controller_figures(controller: Controller, log: Mapping[str, np.ndarray], stride: int,
+                       theorem1: bool) -> dict:
+    """The controller's own figures of a run (its ``summary``) and the certificate audit of
+    the run's log with that summary's ε (Theorem 1 counted when ``theorem1``, its
+    assumptions, holds); ``stride``: the log's thinning factor (integrals use Δt·stride)."""
+    own = controller.summary(log)
+    return {**own, **certificate_audit(log, controller.control_dt * stride,
+                                       own.get("epsilon_estimate_m"), theorem1)}
 
 
 def theorem1_assumptions(config: RunConfig) -> bool:

@@ -52,12 +52,6 @@ def resolve_tree(args: argparse.Namespace, command: str):
     return resolve_command(command, controllers, layers, scenario=scenario)
 
 
-def controller_flag_aliases() -> list[Alias]:
-    from anchorwbc.config.flags import controller_aliases  # noqa: PLC0415
-
-    return [*controller_aliases(), Alias("world_rate", "world", "rate")]
-
-
 def default_controllers(command: str) -> tuple[str, ...]:
     """The controllers a command runs when none are named (campaign, bench, reproduce)."""
     from anchorwbc.experiments.campaign import DEFAULT_CONTROLLERS  # noqa: PLC0415

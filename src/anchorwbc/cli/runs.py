@@ -12,10 +12,10 @@ from anchorwbc.cli.args import (
     BENCH_ALIASES,
     STAND_ALIASES,
     WALK_ALIASES,
-    controller_flag_aliases,
     default_controllers,
     resolve_tree,
 )
+from anchorwbc.config.flags import run_aliases
 
 
 def _media(args: argparse.Namespace):
@@ -156,7 +156,7 @@ def cmd_config_show(args: argparse.Namespace) -> int:
     aliases = {"stand": STAND_ALIASES, "walk": WALK_ALIASES, "bench": BENCH_ALIASES}
     args.aliases = aliases.get(command, [])
     if command in ("stand", "walk"):
-        args.aliases = [*args.aliases, *controller_flag_aliases()]
+        args.aliases = [*args.aliases, *run_aliases()]
     args.scenario = scenario
     if command in ("campaign", "bench", "reproduce") and not args.controllers:
         args.controllers = ",".join(default_controllers(command))

@@ -99,6 +99,11 @@ def add_controller_flags(parser: argparse.ArgumentParser) -> list[Alias]:
                         f"({default_of(p, 'formulation')})")
     g.add_argument("--mu", type=float,
                    help=f"friction coefficient in the QP ({_fmt(default_of(p, 'mu'))})")
+    return run_aliases()
+
+
+def run_aliases() -> list[Alias]:
+    """The aliases of :func:`add_controller_flags`: controller options and ``world.rate``."""
     return [*controller_aliases(), Alias("world_rate", "world", "rate")]
 
 

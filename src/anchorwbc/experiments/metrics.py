@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anchorwbc.audit import certificate_audit
+from anchorwbc.audit import AUDIT_KEYS, controller_figures
 from anchorwbc.controllers import Controller
 from anchorwbc.recorder import max_ignoring_nan
 from anchorwbc.simulation import RunResult
@@ -22,19 +22,17 @@ def run_metrics(result: RunResult, controller: Controller, wall_time_s: float,
     Theorem 1's assumptions."""
     a = result.recorder.arrays()
     dt = controller.control_dt
-    own = controller.summary(a)
-    audit = certificate_audit(a, dt * result.recorder.stride, own.get("epsilon_estimate_m"),
-                              theorem1)
-    return {**audit,
+    figures = controller_figures(controller, a, result.recorder.stride, theorem1)
+    return {**{key: figures[key] for key in AUDIT_KEYS},
         "failure_reason": result.fall_reason,
         "fall_time_s": result.fall_time,
         "energy_tau2": float(np.sum(a["tau_sq"]) * dt * result.recorder.stride),
         "max_com_error_m": max_ignoring_nan(a["com_error"]),
-        "max_output_error_m": own.get("max_output_error_m"),
+        "max_output_error_m": figures.get("max_output_error_m"),
         "solve_time_median_us": float(np.median(a["solve_time_us"])),
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
         "wall_time_s": float(wall_time_s),
         "qp_failures": int(result.qp_failures),
         "simulated_s": float(a["t"][-1] + dt) if len(a["t"]) else 0.0,
-        "epsilon_estimate_m": own.get("epsilon_estimate_m"),
+        "epsilon_estimate_m": figures.get("epsilon_estimate_m"),
     }

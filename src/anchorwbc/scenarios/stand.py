@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 
-from anchorwbc.audit import certificate_audit, theorem1_assumptions
+from anchorwbc.audit import controller_figures, theorem1_assumptions
 from anchorwbc.config.tree import RunConfig, strict_json
 from anchorwbc.config.types import Positive
 from anchorwbc.controllers import ControlReference, make_controller
@@ -167,10 +167,7 @@ def summarize_stand(recorder: Recorder, result: RunResult, target: np.ndarray,
         "solve_time_max_us": float(np.max(a["solve_time_us"])),
         "energy_tau2": float(np.sum(a["tau_sq"]) * controller.control_dt * recorder.stride),
     }
-    own = controller.summary(a)  # the controller's own figures (certificates, ...)
-    summary.update(own)
-    summary.update(certificate_audit(a, controller.control_dt * recorder.stride,
-                                     own.get("epsilon_estimate_m"), theorem1))
+    summary.update(controller_figures(controller, a, recorder.stride, theorem1))
     return summary
 
 

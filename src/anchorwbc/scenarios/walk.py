@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from anchorwbc.audit import certificate_audit, theorem1_assumptions
+from anchorwbc.audit import controller_figures, theorem1_assumptions
 from anchorwbc.config.tree import RunConfig, strict_json
 from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.controllers import make_controller
@@ -133,11 +133,6 @@ def _generated_plan(config: RunConfig, start: tuple[float, float, float]) -> Foo
         geometry=sole_geometry(load_robot(config.robot)))
 
 
-def plan_duration(config: RunConfig, plan: FootstepPlan | None = None) -> float:
-    """Duration [s] of the walk's plan: ``plan``'s, or the tree's generated one."""
-    return float((plan or _generated_plan(config, (0.0, 0.0, 0.0))).t_end)
-
-
 def check_swings(plan: FootstepPlan, control_dt: float) -> None:
     """Every swing lasts at least :data:`MIN_SWING_S` and four control periods."""
     shortest = max(MIN_SWING_S, 4.0 * control_dt)
@@ -235,18 +230,10 @@ def run_walk(config: RunConfig | None = None, media=None, on_step=None) -> WalkR
     recorder.meta.update(scenario="walk", controller=controller.name,
                          config=json.dumps(config.to_dict(), allow_nan=False))
     summary = {**summarize_walk(recorder, result, plan, gait, controller.control_dt),
-               **controller_figures(controller, recorder, theorem1_assumptions(config)),
+               **controller_figures(controller, recorder.arrays(), recorder.stride,
+                                    theorem1_assumptions(config)),
                "interrupted": result.interrupted}
     return WalkRun(config, plan, lip, result, summary)
-
-
-def controller_figures(controller: Controller, recorder: Recorder, theorem1: bool) -> dict:
-    """The controller's own figures of a run (its ``summary``) and the certificate audit of
-    :mod:`anchorwbc.audit` (Theorem 1 counted when ``theorem1``, its assumptions, holds)."""
-    a = recorder.arrays()
-    own = controller.summary(a)
-    return {**own, **certificate_audit(a, controller.control_dt * recorder.stride,
-                                       own.get("epsilon_estimate_m"), theorem1)}
 
 
 def summarize_walk(recorder: Recorder, result: RunResult, plan: FootstepPlan,
