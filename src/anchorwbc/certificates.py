@@ -174,10 +174,9 @@ def run_figures(log: dict[str, np.ndarray], M: np.ndarray, J: np.ndarray, mass: 
     err, v = log["output_error"], log["V"]
     b, b_e = beta(M, J, kappa, alpha, mass), beta_schur(kappa, alpha, mass)
     ot = _finite_max(log["ot"])
-    finite_err = err[np.isfinite(err)]
     return {
         "final_output_error_m": _finite(err[-1]),
-        "max_output_error_m": float(finite_err.max()) if finite_err.size else None,
+        "max_output_error_m": _finite_max(err),
         "v_peak": _finite(np.max(v)),
         "v_final": _finite(v[-1]),
         "v_final_over_peak": _finite(v[-1] / max(np.max(v), 1e-300)),
