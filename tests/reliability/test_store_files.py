@@ -145,17 +145,19 @@ def test_report_during_a_write_reads_through_the_wal(tmp_path: Path) -> None:
 def test_schema_version_and_migration_from_version_1(tmp_path: Path) -> None:
     db = _make_store(tmp_path / "v1.sqlite")
     conn = sqlite3.connect(db)  # turn it into a version-1 store (before the claims table)
-    conn.execute("DROP TABLE claims")
+    for table in ("claims", "study_points", "studies"):
+        conn.execute(f"DROP TABLE {table}")
     conn.execute("PRAGMA user_version=1")
     conn.commit()
     conn.close()
     before = digest(db)
     with ResultStore(db, readonly=True) as store:
         assert store.schema_version == 1 and len(store.trials()) == 4 and store.claims() == []
+        assert store.studies() == []
     assert digest(db) == before
     with ResultStore(db) as store:  # opened for writing: migrated, data kept
-        assert store.schema_version == SCHEMA_VERSION == 2
-        assert "claims" in {r[0] for r in store._conn.execute(
+        assert store.schema_version == SCHEMA_VERSION == 3
+        assert {"claims", "studies", "study_points"} <= {r[0] for r in store._conn.execute(
             "SELECT name FROM sqlite_master WHERE type = 'table'")}
         assert len(store.trials()) == 4
     conn = sqlite3.connect(db)

@@ -60,11 +60,21 @@ def scenario_class(command: str, scenario: str | None = None) -> type:
                       f"{', '.join(COMMANDS)}")
 
 
-def command_defaults(command: str, controllers: Sequence[str]) -> list[Layer]:
+#: Campaign scenarios that walk a short plan (``gait.n_steps``, see
+#: :mod:`anchorwbc.experiments.scenario_options`); ``terrain`` walks the default plan.
+SHORT_PLAN_SCENARIOS = ("noise", "push", "model_error", "high_com")
+
+
+def command_defaults(command: str, controllers: Sequence[str],
+                     scenario: str | None = None) -> list[Layer]:
     """The command's own default layer(s), applied before presets and user layers."""
     if command == "bench":
         return [Layer("bench defaults", {"controllers": {
             name: {"control_rate": BENCH_CONTROL_RATE} for name in controllers}})]
+    if command == "campaign" and scenario in SHORT_PLAN_SCENARIOS:
+        from anchorwbc.experiments.scenario_options import WALKING_PLAN_STEPS  # noqa: PLC0415
+
+        return [Layer(f"campaign {scenario} defaults", {"gait": {"n_steps": WALKING_PLAN_STEPS}})]
     return []
 
 
@@ -91,7 +101,7 @@ def resolve_command(command: str, controllers: Sequence[str], layers: Sequence[L
     name, default ``valkyrie``)."""
     schema = schema_for(command, controllers, scenario)
     robot = robot_defaults(command, controllers, layers, scenario)
-    return resolve(schema, [*command_defaults(command, controllers), robot, *layers])
+    return resolve(schema, [*command_defaults(command, controllers, scenario), robot, *layers])
 
 
 def chosen_robot(layers: Sequence[Layer]) -> str:

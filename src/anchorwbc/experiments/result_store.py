@@ -32,13 +32,14 @@ from .store_schema import (
     _tables,
     _user_version,
 )
+from .store_studies import StoreStudies
 
 __all__ = ["CLAIM_BUSY", "CLAIM_DONE", "CLAIM_TAKEN", "ClaimOwner", "ResultStore", "read_store"]
 
 T = TypeVar("T")
 
 
-class ResultStore(StoreClaims):
+class ResultStore(StoreClaims, StoreStudies):
     """SQLite-backed store of campaigns and trial results.
 
     Usable as a context manager. Opening for writing checks that the file is an empty

@@ -8,26 +8,29 @@ Disturbances act on the *world* only (pushes, bricks, true link masses, estimato
 the trial adds them to the tree's ``world`` (or ``estimator``) section; the controller
 always keeps the nominal model.
 
-Scenarios and their success criteria:
+Scenarios (success criteria and the options' fixed values for margins:
+:mod:`anchorwbc.experiments.scenario_options`; "walks" means no fall over the whole 3-step
+plan and 3 s after the last disturbance, or with ``criterion=fixed`` by t = 5 s):
 
 * ``stand`` — Fig. 3: standing CoM regulation to [-0.01, 0.05, 0.85] m (feet frame; the
   robot's own stand target on another robot);
   success: no fall and final ‖y1 − y3‖ < 1 cm.
 * ``noise`` — Table I: floating-base estimation noise at level ``trial mod 6``; success:
-  walks 5 s without falling.
+  walks.
 * ``push`` — Table II: one torso push at t ~ U[1, 3.5] s, |F| ~ U[400, 600] N for 0.05 s,
-  along +y or −y with probability ½; success: walks 5 s.  On another robot the force range
+  along +y or −y with probability ½; success: walks.  On another robot the force range
   is scaled by its mass over Valkyrie's (the same impulse per kg, :mod:`anchorwbc.robots.layer`).
 * ``terrain`` — Table II: 15 fixed bricks, x ∈ [0.25, 1.5] m, y ∈ [−0.3, 0.3] m, random
   yaw, footprint 0.10-0.20 × 0.06-0.12 m (smaller than the 0.27 × 0.16 m sole), tops 5-20 mm
-  above the ground; success: both soles pass the last brick without a fall.
+  above the ground, on the default 8-step plan; success: both soles pass the last brick and
+  no fall over the plan (and 3 s after passing; ``fixed``: the run stops past the brick).
 * ``model_error`` — Table II: true link masses m_i ← max(δ, m_i + m_i r), r ~ N(0, 0.5)
-  independently per link, δ = 0.01 kg; success: walks 5 s.
+  independently per link, δ = 0.01 kg; success: walks.
 * ``high_com`` — Table III: CoM height (0.95, 1.00, 1.02, 1.05)[trial mod 4] m (times the
-  robot's default CoM height over Valkyrie's 1.00 m); success: walks 5 s; ∫τᵀτ dt is
+  robot's default CoM height over Valkyrie's 1.00 m); success: walks; ∫τᵀτ dt is
   recorded.
 * ``stand_push`` — Fig. 4: standing, 800 N (scaled by mass like ``push``) along −y at
-  t = 2 s for 0.05 s; success: no fall in 5 s.
+  t = 2 s for 0.05 s; success: no fall in 5 s and 3 s after the push (5.05 s).
 """
 
 from __future__ import annotations
@@ -40,9 +43,18 @@ from typing import Any
 import numpy as np
 
 from anchorwbc.config.tree import ConfigError, RunConfig
-from anchorwbc.config.types import NonNegative, Positive, PositiveInt
 from anchorwbc.estimation import EstimatorConfig, make_estimator
-from anchorwbc.paper import COM_HEIGHTS, NOISE_LEVELS  # noqa: F401 - re-exported
+from anchorwbc.experiments.scenario_options import (
+    PUSH_DIRECTIONS,
+    HighComOptions,
+    ModelErrorOptions,
+    NoiseOptions,
+    PushOptions,
+    StandPushOptions,
+    TerrainOptions,
+    WalkCriterion,
+)
+from anchorwbc.paper import COM_HEIGHTS, NOISE_LEVELS
 from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import TerrainBox
@@ -60,77 +72,6 @@ class Scenario:
     run: Callable[[RunConfig, dict], dict]
 
 
-@dataclass
-class WalkSeconds:
-    """Options of a walking campaign scenario: the success horizon [s]."""
-
-    seconds: Positive = 5.0
-
-
-@dataclass
-class NoiseOptions(WalkSeconds):
-    """Table I: estimation noise at level ``trial mod 6`` (:data:`NOISE_LEVELS`)."""
-
-
-@dataclass
-class PushOptions(WalkSeconds):
-    """Table II pushes: start time and magnitude ranges [s, N], duration [s], body."""
-
-    t_range: tuple[NonNegative, NonNegative] = (1.0, 3.5)
-    force_range: tuple[NonNegative, NonNegative] = (400.0, 600.0)
-    duration: Positive = 0.05
-    body: str = "torso"
-
-    def validate(self) -> None:
-        _ordered("t_range", self.t_range)
-        _ordered("force_range", self.force_range)
-
-
-@dataclass
-class TerrainOptions:
-    """Table II bricks: count, placement [m], footprint [m], height [m]; horizon [s]."""
-
-    n_bricks: PositiveInt = 15
-    x_range: tuple[float, float] = (0.25, 1.5)
-    y_range: tuple[float, float] = (-0.3, 0.3)
-    length_range: tuple[Positive, Positive] = (0.10, 0.20)
-    width_range: tuple[Positive, Positive] = (0.06, 0.12)
-    height_range: tuple[Positive, Positive] = (0.005, 0.020)
-    seconds: Positive = 16.0
-
-    def validate(self) -> None:
-        for name in ("x_range", "y_range", "length_range", "width_range", "height_range"):
-            _ordered(name, getattr(self, name))
-
-
-@dataclass
-class ModelErrorOptions(WalkSeconds):
-    """Table II mass errors: m_i ← max(δ, m_i (1 + r)), r ~ N(0, sigma); δ = delta [kg]."""
-
-    sigma: NonNegative = 0.5
-    delta: Positive = 0.01
-
-
-@dataclass
-class HighComOptions(WalkSeconds):
-    """Table III: CoM height :data:`COM_HEIGHTS` [trial mod 4]."""
-
-
-@dataclass
-class StandPushOptions:
-    """Fig. 4: standing, ``force`` [N] along −y at ``t_push`` [s] for ``duration`` [s]."""
-
-    seconds: Positive = 5.0
-    force: NonNegative = 800.0
-    t_push: NonNegative = 2.0
-    duration: Positive = 0.05
-
-
-def _ordered(name: str, pair: tuple[float, float]) -> None:
-    if pair[0] > pair[1]:
-        raise ValueError(f"{name} = {list(pair)}: the lower end exceeds the upper end")
-
-
 # --------------------------------------------------------------------------- draws
 def _rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(seed)
@@ -141,7 +82,7 @@ def draw_none(trial: int, seed: int, cfg: Any) -> dict:
 
 
 def draw_noise(trial: int, seed: int, cfg: NoiseOptions) -> dict:
-    level = trial % len(NOISE_LEVELS)
+    level = trial % len(NOISE_LEVELS) if cfg.level is None else cfg.level
     sp, sr, sv = NOISE_LEVELS[level]
     return {"level": level, "sigma_p_mm": sp, "sigma_r_deg": sr, "sigma_v_mm_s": sv,
             "noise_seed": int(seed)}
@@ -150,8 +91,10 @@ def draw_noise(trial: int, seed: int, cfg: NoiseOptions) -> dict:
 def draw_push(trial: int, seed: int, cfg: PushOptions) -> dict:
     rng = _rng(seed)
     t = float(rng.uniform(*cfg.t_range))
-    magnitude = float(rng.uniform(*cfg.force_range))
+    magnitude = float(rng.uniform(*cfg.force_range))  # drawn whatever cfg.force (pairing)
     sign = 1.0 if rng.random() < 0.5 else -1.0
+    if cfg.force is not None:
+        magnitude = float(cfg.force)
     return {"t": t, "magnitude_n": magnitude, "direction_y": sign,
             "duration_s": cfg.duration, "body": cfg.body}
 
@@ -162,7 +105,8 @@ def draw_terrain(trial: int, seed: int, cfg: TerrainOptions) -> dict:
     for _ in range(cfg.n_bricks):
         length = float(rng.uniform(*cfg.length_range))
         width = float(rng.uniform(*cfg.width_range))
-        height = float(rng.uniform(*cfg.height_range))
+        height = float(rng.uniform(*cfg.height_range))  # drawn whatever cfg.height
+        height = height if cfg.height is None else float(cfg.height)
         bricks.append({"x": float(rng.uniform(*cfg.x_range)),
                        "y": float(rng.uniform(*cfg.y_range)),
                        "yaw": float(rng.uniform(-np.pi, np.pi)),
@@ -197,15 +141,26 @@ def bricks_to_terrain(bricks: list[dict]) -> tuple[TerrainBox, ...]:
 
 
 # --------------------------------------------------------------------------- runs
-def _walk(config: RunConfig, stop_when=None) -> tuple[Any, Any]:
-    """A walking trial of a one-controller tree for ``config.scenario.seconds``; the
-    controller is returned with the trial's tree as ``(result, (controller, tree))``."""
+def _walk(config: RunConfig, disturbance_end: float | None = None,
+          stop_when: Callable[[Any], bool] | None = None,
+          until: Callable[[float], Callable[[Any], bool]] | None = None) -> tuple[Any, Any]:
+    """A walking trial of a one-controller tree over the scenario's success window
+    (:meth:`WalkCriterion.horizon` of the plan's end and ``disturbance_end`` [s]); the
+    controller is returned with the trial's tree as ``(result, (controller, tree))``.
+
+    ``stop_when(world)`` ends the run early; ``until(plan_end)`` builds such a condition
+    from the plan's end instead, and then the run's bound is ``settle`` after the plan."""
     from anchorwbc.scenarios.walk import WalkOptions, build_walk  # noqa: PLC0415
     from anchorwbc.simulation import run_closed_loop  # noqa: PLC0415
 
-    seconds = config.scenario.seconds
+    options: WalkCriterion = config.scenario
     walk = replace(config, scenario=WalkOptions())
     world, ctrl, plan, lip, schedule, reference = build_walk(walk)
+    plan_end = float(plan.t_end)
+    seconds = options.horizon(plan_end, disturbance_end)
+    if until is not None:
+        seconds = options.horizon(plan_end, plan_end)
+        stop_when = until(plan_end)
     result = run_closed_loop(world, ctrl, reference, seconds,
                              estimator=make_estimator(config.estimator), stop_when=stop_when)
     return result, (ctrl, config)
@@ -245,22 +200,41 @@ def run_push(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
     push = Push((0.0, dist["direction_y"] * dist["magnitude_n"], 0.0), dist["t"],
                 dist["duration_s"], dist["body"])
-    result, trial = _walk(_with_world(config, pushes=(*config.world.pushes, push)))
+    result, trial = _walk(_with_world(config, pushes=(*config.world.pushes, push)),
+                          disturbance_end=dist["t"] + dist["duration_s"])
     return _finish(result, trial, t0, not result.fell)
 
 
 def run_terrain(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
+    options: TerrainOptions = config.scenario
     terrain = bricks_to_terrain(dist["bricks"])
     x_last = max(b["x"] + 0.5 * max(b["length"], b["width"]) for b in dist["bricks"])
+    passed_at: list[float] = []
 
     def past_bricks(world) -> bool:
         return all(world.sole_pose(s)[0][0] > x_last + 0.05 for s in SIDES)
 
-    result, trial = _walk(_with_world(config, terrain=(*config.world.terrain, *terrain)),
-                         stop_when=past_bricks)
-    passed = not result.fell and past_bricks(result.world)
-    return _finish(result, trial, t0, passed, {"x_last_brick_m": x_last})
+    def until(plan_end: float) -> Callable[[Any], bool]:
+        """criterion plan: stop at the plan's end, or ``settle`` after passing the bricks
+        if that is later (the run's horizon is the latter's bound)."""
+        def done(world) -> bool:
+            if not passed_at and past_bricks(world):
+                passed_at.append(world.time)
+            if world.time < plan_end - 1e-9:
+                return False
+            return not passed_at or world.time >= passed_at[0] + options.settle - 1e-9
+        return done
+
+    tree = _with_world(config, terrain=(*config.world.terrain, *terrain))
+    if options.criterion == "fixed":
+        result, trial = _walk(tree, stop_when=past_bricks)
+        passed = not result.fell and past_bricks(result.world)
+    else:
+        result, trial = _walk(tree, until=until)
+        passed = not result.fell and bool(passed_at)
+    extra = {"x_last_brick_m": x_last, "passed_bricks_at_s": passed_at[0] if passed_at else None}
+    return _finish(result, trial, t0, passed, extra)
 
 
 def run_model_error(config: RunConfig, dist: dict) -> dict:
@@ -292,9 +266,10 @@ def run_stand_push(config: RunConfig, dist: dict) -> dict:
 
     t0 = time.perf_counter()
     opts: StandPushOptions = config.scenario
-    push = Push((0.0, -opts.force, 0.0), opts.t_push, opts.duration, "torso")
+    force = tuple(opts.force * c for c in PUSH_DIRECTIONS[opts.direction])
+    push = Push(force, opts.t_push, opts.duration, "torso")
     tree = replace(_with_world(config, pushes=(*config.world.pushes, push)),
-                   scenario=StandOptions(seconds=opts.seconds, target=None))
+                   scenario=StandOptions(seconds=opts.horizon(), target=None))
     run = stand(tree)
     return _finish(run.result, (run.controller, tree), t0, not run.result.fell,
                    {"series": _series(run.result)})

@@ -8,6 +8,8 @@ The schema version is ``PRAGMA user_version`` (:data:`SCHEMA_VERSION`):
 * 1 -- ``campaigns`` and ``trials`` with the columns of :data:`CAMPAIGN_COLUMNS` and
   :data:`TRIAL_COLUMNS` (the first released layout).
 * 2 -- adds the ``claims`` table (:data:`CLAIM_COLUMNS`) for concurrent campaigns.
+* 3 -- adds the ``studies`` and ``study_points`` tables (:data:`STUDY_COLUMNS`,
+  :data:`STUDY_POINT_COLUMNS`): sweeps, bisections and ablations, each a set of campaigns.
 
 Opening a store *for writing* runs the steps of :data:`MIGRATIONS` from the stored version up
 to :data:`SCHEMA_VERSION`, all in one transaction (a failure leaves the file as it was). A
@@ -30,10 +32,12 @@ __all__ = [
     "MIGRATIONS",
     "OLDEST_SCHEMA_VERSION",
     "SCHEMA_VERSION",
+    "STUDY_COLUMNS",
+    "STUDY_POINT_COLUMNS",
     "TRIAL_COLUMNS",
 ]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 OLDEST_SCHEMA_VERSION = 1
 
 #: Column name -> SQL declaration of the ``campaigns`` table.
@@ -97,6 +101,27 @@ CLAIM_COLUMNS: dict[str, str] = {
     "lease_until": "REAL NOT NULL",
 }
 
+#: Column name -> SQL declaration of the ``studies`` table (schema version 3): one row per
+#: sweep, bisection or ablation (``kind``), identified by a hash like a campaign's.
+STUDY_COLUMNS: dict[str, str] = {
+    "study_id": "TEXT PRIMARY KEY",
+    "kind": "TEXT NOT NULL",
+    "scenario": "TEXT NOT NULL",
+    "param": "TEXT",
+    "config_json": "TEXT NOT NULL",
+    "created_utc": "TEXT NOT NULL",
+}
+
+#: Column name -> SQL declaration of the ``study_points`` table: the campaigns of a study,
+#: each with its label (a value, a controller, a condition) and its value (JSON).
+STUDY_POINT_COLUMNS: dict[str, str] = {
+    "study_id": "TEXT NOT NULL REFERENCES studies(study_id)",
+    "label": "TEXT NOT NULL",
+    "value_json": "TEXT",
+    "campaign_id": "TEXT NOT NULL REFERENCES campaigns(campaign_id)",
+    "position": "INTEGER NOT NULL",
+}
+
 _TRIAL_KEY = ("campaign_id", "controller", "trial")
 
 
@@ -121,14 +146,24 @@ def _add_claims(conn: sqlite3.Connection) -> None:
     conn.execute(_create_table_sql("claims", CLAIM_COLUMNS, (key,)))
 
 
+def _add_studies(conn: sqlite3.Connection) -> None:
+    """Migration 2 -> 3: the ``studies`` and ``study_points`` tables."""
+    conn.execute(_create_table_sql("studies", STUDY_COLUMNS, ()))
+    key = "PRIMARY KEY (study_id, label, campaign_id)"
+    conn.execute(_create_table_sql("study_points", STUDY_POINT_COLUMNS, (key,)))
+
+
 #: ``version -> step`` upgrading a store from ``version`` to ``version + 1`` (in the open
 #: transaction; the caller then sets ``PRAGMA user_version``).
-MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {1: _add_claims}
+MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {1: _add_claims,
+                                                               2: _add_studies}
 
 #: Tables (with their required columns) of each schema version.
 _SCHEMA_TABLES: dict[int, dict[str, Mapping[str, str]]] = {
     1: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS},
     2: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS, "claims": CLAIM_COLUMNS},
+    3: {"campaigns": CAMPAIGN_COLUMNS, "trials": TRIAL_COLUMNS, "claims": CLAIM_COLUMNS,
+        "studies": STUDY_COLUMNS, "study_points": STUDY_POINT_COLUMNS},
 }
 
 
