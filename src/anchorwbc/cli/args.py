@@ -34,16 +34,25 @@ def controller_list(args: argparse.Namespace) -> list[str]:
     return [getattr(args, "controller", None) or "proposed"]
 
 
-def resolve_tree(args: argparse.Namespace, command: str):
-    """The resolved tree of ``command`` from the parsed arguments (validated)."""
-    from anchorwbc.config import gait_preset_layer, resolve_command  # noqa: PLC0415
+def tree_layers(args: argparse.Namespace, command: str) -> list:
+    """The user's layers of ``command`` from the parsed arguments (presets, ``--config``,
+    alias flags, ``--set``; bare ``--set`` keys of a campaign are ``scenario.`` keys)."""
+    from anchorwbc.config import gait_preset_layer  # noqa: PLC0415
 
     controllers = controller_list(args)
     aliases: list[Alias] = list(getattr(args, "aliases", []))
     presets = [gait_preset_layer(args.preset)] if getattr(args, "preset", None) else []
-    scenario = getattr(args, "scenario", None) if command == "campaign" else None
     bare = "scenario" if command == "campaign" else None
-    layers = user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+    return user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+
+
+def resolve_tree(args: argparse.Namespace, command: str):
+    """The resolved tree of ``command`` from the parsed arguments (validated)."""
+    from anchorwbc.config import resolve_command  # noqa: PLC0415
+
+    controllers = controller_list(args)
+    scenario = getattr(args, "scenario", None) if command == "campaign" else None
+    layers = tree_layers(args, command)
     if command == "campaign" and scenario is None:
         from anchorwbc.config import ConfigError  # noqa: PLC0415
 

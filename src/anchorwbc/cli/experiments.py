@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from anchorwbc.cli.args import controller_list, resolve_tree
+from anchorwbc.cli.args import controller_list, resolve_tree, tree_layers
 from anchorwbc.config.flags import user_layers
 
 
@@ -52,6 +52,52 @@ def cmd_campaign(args: argparse.Namespace) -> int:
               ", or add --keep-errors to keep them"), file=sys.stderr)
         return 1
     return 0
+
+
+def _bracket(text: str) -> tuple[float, float]:
+    from anchorwbc.config import ConfigError  # noqa: PLC0415
+
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise ConfigError(f"--bisect {text!r}: expected LO,HI, e.g. 0,3000") from None
+    return lo, hi
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    import sqlite3  # noqa: PLC0415
+
+    from anchorwbc.experiments.campaign import validate_request  # noqa: PLC0415
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+    from anchorwbc.experiments.sweep import parse_values, run_bisection, run_sweep  # noqa: PLC0415
+
+    controllers = controller_list(args)
+    workers = _capped_workers(args)
+    validate_request(args.scenario, args.trials, controllers, workers, args.backend)
+    layers = tree_layers(args, "campaign")
+    try:
+        if args.bisect is not None:
+            lo, hi = _bracket(args.bisect)
+            tol = args.tol if args.tol is not None else (hi - lo) / 64
+            results = run_bisection(args.scenario, args.param, lo, hi, tol, controllers,
+                                    args.trials, args.seed, args.db, layers, workers,
+                                    args.backend, progress=not args.no_progress)
+            for res in results.values():
+                print(f"{res.controller:<10} survived {res.survived}, failed at {res.failed} "
+                      f"({len(res.probes)} probes)")
+            return 0
+        summary = run_sweep(args.scenario, args.param, parse_values(args.values), args.trials,
+                            controllers, args.seed, workers, args.backend, args.db, layers,
+                            progress=not args.no_progress, ray_address=args.ray_address,
+                            retry_errors=not args.keep_errors)
+    except CampaignInterrupted:
+        print("interrupted; re-run the same command to resume", file=sys.stderr)
+        return 130
+    except sqlite3.DatabaseError as exc:
+        print(f"anchorwbc: error: {args.db}: {exc}", file=sys.stderr)
+        return 2
+    print(summary.format())
+    return 1 if summary.errors else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -6,7 +6,13 @@ from __future__ import annotations
 import argparse
 
 from anchorwbc.cli.args import BENCH_ALIASES, STAND_ALIASES, WALK_ALIASES
-from anchorwbc.cli.experiments import cmd_campaign, cmd_campaigns, cmd_report, cmd_reproduce
+from anchorwbc.cli.experiments import (
+    cmd_campaign,
+    cmd_campaigns,
+    cmd_report,
+    cmd_reproduce,
+    cmd_sweep,
+)
 from anchorwbc.cli.runs import cmd_bench, cmd_config_show, cmd_stand, cmd_walk
 from anchorwbc.config.flags import add_controller_flags, add_tree_options, default_of
 
@@ -45,6 +51,8 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     _add_backend_options(camp, workers=1)
     camp.set_defaults(func=cmd_campaign, aliases=[])
 
+    _add_sweep_parser(sub)
+
     rep = sub.add_parser("report", help="write report.md and figures from a result file")
     rep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
     rep.add_argument("--out", default="out/report", help="output directory (out/report)")
@@ -65,6 +73,34 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     add_tree_options(repro)
     _add_backend_options(repro, workers=2)
     repro.set_defaults(func=cmd_reproduce)
+
+
+def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
+    sweep = sub.add_parser(
+        "sweep", help="robustness margins: a paired campaign per value of one tree parameter "
+                      "(--values), or a bisection for the largest survived value (--bisect)")
+    sweep.add_argument("scenario", help="a registered campaign scenario (push, stand_push, "
+                                        "terrain, model_error, noise, ...)")
+    sweep.add_argument("--param", required=True, metavar="PATH",
+                       help="dotted tree path, e.g. scenario.force, world.friction (a bare name "
+                            "means scenario.NAME)")
+    mode = sweep.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--values", metavar="V1,V2,...", help="comma-separated values (YAML each)")
+    mode.add_argument("--bisect", metavar="LO,HI",
+                      help="bisect [LO, HI] per controller for the largest survived value")
+    sweep.add_argument("--tol", type=float, default=None,
+                       help="bisection: stop when the bracket is narrower (default (HI-LO)/64)")
+    sweep.add_argument("--trials", type=int, required=True,
+                       help="trials per value (bisection: per probe; 1 for stand_push)")
+    sweep.add_argument("--controllers", default="proposed,standard",
+                       help="comma-separated controllers (proposed,standard)")
+    sweep.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
+    sweep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    add_tree_options(sweep)
+    sweep.add_argument("--keep-errors", action="store_true",
+                       help="keep crashed trials as recorded (default: re-run them)")
+    _add_backend_options(sweep, workers=1)
+    sweep.set_defaults(func=cmd_sweep, aliases=[])
 
 
 def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
