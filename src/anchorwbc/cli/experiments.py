@@ -100,6 +100,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 1 if summary.errors else 0
 
 
+def cmd_ablation(args: argparse.Namespace) -> int:
+    from anchorwbc.experiments.ablation import run_ablation  # noqa: PLC0415
+    from anchorwbc.experiments.runner import CampaignInterrupted  # noqa: PLC0415
+
+    scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+    conditions = ([c.strip() for c in args.conditions.split(",") if c.strip()]
+                  if args.conditions else None)
+    try:
+        summary = run_ablation({s: args.trials for s in scenarios}, conditions,
+                               controller_list(args), args.seed, _capped_workers(args),
+                               args.backend, args.db, user_layers(args),
+                               progress=not args.no_progress, ray_address=args.ray_address)
+    except CampaignInterrupted:
+        print("interrupted; re-run the same command to resume", file=sys.stderr)
+        return 130
+    print(summary.format())
+    return 1 if summary.errors else 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
 
@@ -131,7 +150,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,
                          seed=args.seed,
                          backend=args.backend, ray_address=args.ray_address,
-                         progress=not args.no_progress, layers=layers)
+                         progress=not args.no_progress, layers=layers,
+                         extras=not args.no_extras)
     except CampaignInterrupted:
         print(f"interrupted after {time.perf_counter() - t0:.0f} s; re-run the same command "
               "to resume", file=sys.stderr)

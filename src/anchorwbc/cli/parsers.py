@@ -7,6 +7,7 @@ import argparse
 
 from anchorwbc.cli.args import BENCH_ALIASES, STAND_ALIASES, WALK_ALIASES
 from anchorwbc.cli.experiments import (
+    cmd_ablation,
     cmd_campaign,
     cmd_campaigns,
     cmd_report,
@@ -70,9 +71,28 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     repro.add_argument("--quick", action="store_true",
                        help="smoke run: 4 trials per Table II scenario, 6 noise trials")
     repro.add_argument("--seed", type=int, default=2021, help="campaign seed (2021)")
+    repro.add_argument("--no-extras", action="store_true",
+                       help="only the paper's campaigns: skip the margins and the ablation")
     add_tree_options(repro)
     _add_backend_options(repro, workers=2)
     repro.set_defaults(func=cmd_reproduce)
+
+    abl = sub.add_parser("ablation", help="re-run Table II/I/III campaigns under our defaults, "
+                                          "the paper's conditions and each condition alone")
+    abl.add_argument("--scenarios", default="push,terrain,model_error,noise,high_com",
+                     help="comma-separated scenarios (push,terrain,model_error,noise,high_com)")
+    abl.add_argument("--trials", type=int, required=True, help="trials per scenario and "
+                                                               "condition")
+    abl.add_argument("--conditions", default=None,
+                     help="comma-separated conditions (default: ours, paper and each factor; "
+                          "see `anchorwbc config presets`)")
+    abl.add_argument("--controllers", default="proposed,standard",
+                     help="comma-separated controllers (proposed,standard)")
+    abl.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
+    abl.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    add_tree_options(abl)
+    _add_backend_options(abl, workers=1)
+    abl.set_defaults(func=cmd_ablation)
 
 
 def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:

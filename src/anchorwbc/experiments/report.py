@@ -66,6 +66,7 @@ from .report_paper import (
     TABLE_II_TITLES,
 )
 from .report_passivity import passivity_sections
+from .report_sweeps import StudyData, load_studies, study_campaign_ids, sweep_sections
 from .report_tables import PairedResult, _table_i, _table_ii, _table_iii, paired_result
 from .store import read_store, utc_now
 
@@ -101,10 +102,12 @@ __all__ = [
 ]
 
 
-def _load(db: Path, campaign: str | None) -> list[CampaignData]:
-    """The campaigns to report (all, or the one named), read-only."""
-    campaigns = read_store(db, load_campaigns)
-    return campaigns if campaign is None else [select_campaign(campaigns, campaign, db)]
+def _load(db: Path, campaign: str | None) -> tuple[list[CampaignData], list[StudyData]]:
+    """The campaigns (all, or the one named) and the studies to report, read-only."""
+    campaigns, studies = read_store(db, lambda s: (load_campaigns(s), load_studies(s)))
+    if campaign is None:
+        return campaigns, studies
+    return [select_campaign(campaigns, campaign, db)], []
 
 
 def build_report(db: str | Path, out_dir: str | Path, campaign: str | None = None) -> str:
@@ -113,32 +116,45 @@ def build_report(db: str | Path, out_dir: str | Path, campaign: str | None = Non
     Args:
         campaign: Report only this campaign (id or unique id prefix).
     """
-    return _report_text(_load(Path(db), campaign), Path(db), Path(out_dir))
+    return _report_text(*_load(Path(db), campaign), Path(db), Path(out_dir))
 
 
-def _report_text(campaigns: Sequence[CampaignData], db: Path, out_dir: Path) -> str:
+def _report_text(campaigns: Sequence[CampaignData], studies: Sequence[StudyData], db: Path,
+                 out_dir: Path) -> str:
     lines = ["# anchorwbc — Sec. IV reproduction report", "",
              f"Generated {utc_now()} from the result database alone (no simulation). "
              "Ours = proposed controller (interface (8) + QP (15)); Standard = the standard "
              "whole-body QP (22).", ""]
     groups = campaigns_by_robot(campaigns)
+    in_study = study_campaign_ids(studies)
     if list(groups) in ([], ["valkyrie"]):
-        lines += _robot_sections(campaigns, db, out_dir / "figures")
+        lines += _robot_sections(campaigns, db, out_dir / "figures", in_study)
     else:
         for robot, group in groups.items():
             lines += [f"# Robot: {robot}", "",
                       f"Campaigns of `robot: {robot}` (the paper's figures are Valkyrie's).", ""]
-            lines += _robot_sections(group, db, out_dir / "figures" / _slug(robot))
+            lines += _robot_sections(group, db, out_dir / "figures" / _slug(robot), in_study)
+    lines += study_report_sections(studies, campaigns, out_dir / "figures")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def study_report_sections(studies: Sequence[StudyData], campaigns: Sequence[CampaignData],
+                          fig_dir: Path) -> list[str]:
+    """The margins (sweeps, bisections) and the ablation, from the store's studies."""
+    from .report_ablation import ablation_sections  # noqa: PLC0415
+
+    return sweep_sections(studies, campaigns, fig_dir) + ablation_sections(studies, campaigns)
 
 
 def _slug(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in Path(name).stem)
 
 
-def _robot_sections(campaigns: Sequence[CampaignData], db: Path, fig_dir: Path) -> list[str]:
-    """Tables, figures and the campaign list of one robot's campaigns."""
-    primary = primary_campaigns(campaigns)
+def _robot_sections(campaigns: Sequence[CampaignData], db: Path, fig_dir: Path,
+                    in_study: set[str] | frozenset[str] = frozenset()) -> list[str]:
+    """Tables, figures and the campaign list of one robot's campaigns (the paper's tables
+    from the campaigns that are not part of a sweep or ablation)."""
+    primary = primary_campaigns([c for c in campaigns if c.cid not in in_study])
     lines = _table_i(primary.get("noise"))
     lines += _table_ii(primary)
     lines += _table_iii(primary.get("high_com"))
@@ -163,9 +179,9 @@ def write_report(db: str | Path, out_dir: str | Path, campaign: str | None = Non
     db = Path(db)
     if not db.exists():
         raise FileNotFoundError(f"result database {db} does not exist")
-    campaigns = _load(db, campaign)
+    campaigns, studies = _load(db, campaign)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "report.md"
-    path.write_text(_report_text(campaigns, db, out), encoding="utf-8")
+    path.write_text(_report_text(campaigns, studies, db, out), encoding="utf-8")
     return path

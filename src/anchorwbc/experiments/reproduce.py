@@ -166,9 +166,10 @@ def _print_estimate(todo: Sequence[tuple[CampaignPlan, int]], workers: int, db: 
 def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
               seed: int = DEFAULT_SEED, backend: str = "local", ray_address: str | None = None,
               progress: bool = True, stream: TextIO | None = None,
-              layers: Sequence[Layer] = ()) -> Path:
-    """Run (or resume) all campaigns of the plan into ``out/results.sqlite``, then write
-    ``out/report.md``. Returns the report path.
+              layers: Sequence[Layer] = (), extras: bool = True) -> Path:
+    """Run (or resume) all campaigns of the plan into ``out/results.sqlite``, then the
+    margins and the ablation (:mod:`.reproduce_extras`; ``extras=False`` skips them), then
+    write ``out/report.md``. Returns the report path.
 
     ``layers`` (``--config``, ``--set``) apply to every campaign's tree; they are checked
     against every campaign before anything runs.
@@ -177,6 +178,10 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
         CampaignInterrupted: Ctrl-C / SIGTERM (re-run the same command to resume).
     """
     from anchorwbc.experiments.report import write_report  # noqa: PLC0415
+    from anchorwbc.experiments.reproduce_extras import (  # noqa: PLC0415
+        estimate_extras_seconds,
+        run_extras,
+    )
 
     stream = stream if stream is not None else sys.stderr
     controllers = REPRODUCE_CONTROLLERS
@@ -187,13 +192,19 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
     db = out / DB_NAME
     todo = [(p, remaining_trials(db, p, controllers, seed, tree=trees[p.scenario]))
             for p in plan]
-    _print_estimate(todo, workers, db, stream)
+    total = _print_estimate(todo, workers, db, stream)
+    if extras:
+        extra_s = estimate_extras_seconds(quick, workers)
+        print(f"  margins and ablation: ~{format_duration(extra_s)} if none is recorded yet; "
+              f"in all ~{format_duration(total + extra_s)}", file=stream)
     start = time.monotonic()
     for item, _ in todo:
         summary = run_scenario_campaign(item.scenario, item.trials, controllers, seed, workers,
                                         backend, db, ray_address=ray_address,
                                         progress=progress, tree=trees[item.scenario])
         print(format_summary(item.scenario, summary, db), file=stream)
+    if extras:
+        run_extras(db, quick, seed, workers, backend, layers, progress, ray_address, stream)
     report = write_report(db, out)
     print(f"total wall time {format_duration(time.monotonic() - start)}; report {report}",
           file=stream)

@@ -1,0 +1,125 @@
+"""Why our Table II differs from the paper's: the paper's campaigns re-run under our
+defaults, under all of the paper's conditions (``paper``), and under each condition alone.
+
+The conditions are the named presets of :mod:`anchorwbc.conditions` (the baseline's gains,
+the step lengths, the feet, friction, the contact model, armature).  For each scenario of
+Table II (push, terrain, model error), Table I (noise) and Table III (high CoM), and for each
+condition, :func:`run_ablation` runs one paired campaign of the two controllers of the paper
+(``proposed`` and ``standard``) with the condition's layer on top of the user's layers.
+Every campaign draws trial i's disturbance from the same seed, so a trial is paired across
+controllers *and* across conditions.  The baseline gets the same treatment as ours under
+every condition: both run on the same tree, and a condition that concerns one controller
+(the baseline's gains, the step lengths) is the paper's setting of that controller.
+
+Storage: one study per scenario (kind ``ablation``, :mod:`.store_studies`) whose points are
+the condition campaigns; re-running resumes.  Report: :mod:`.report_ablation`.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TextIO
+
+from anchorwbc.config import Layer
+from anchorwbc.experiments.campaign import (
+    campaign_config,
+    campaign_tree,
+    format_summary,
+    run_scenario_campaign,
+    validate_request,
+)
+from anchorwbc.experiments.store import ResultStore
+from anchorwbc.experiments.store_studies import study_id
+
+__all__ = [
+    "ABLATION_CONTROLLERS",
+    "ABLATION_SCENARIOS",
+    "OURS_CONDITION",
+    "AblationSummary",
+    "ablation_conditions",
+    "condition_layers",
+    "run_ablation",
+]
+
+#: Table II, then Table I and Table III.
+ABLATION_SCENARIOS = ("push", "terrain", "model_error", "noise", "high_com")
+ABLATION_CONTROLLERS = ("proposed", "standard")
+#: The label of our defaults (no condition preset).
+OURS_CONDITION = "ours"
+
+
+def ablation_conditions() -> list[str]:
+    """``ours``, ``paper`` (all factors), then each factor alone (:data:`PAPER_FACTORS`)."""
+    from anchorwbc.conditions import PAPER_FACTORS  # noqa: PLC0415
+
+    return [OURS_CONDITION, "paper", *PAPER_FACTORS]
+
+
+def condition_layers(condition: str, controllers: Sequence[str],
+                     layers: Sequence[Layer] = ()) -> list[Layer]:
+    """The user's layers, then the condition's preset layer (none for ``ours``)."""
+    if condition == OURS_CONDITION:
+        return list(layers)
+    from anchorwbc.conditions import condition_layer  # noqa: PLC0415
+    from anchorwbc.config.commands import chosen_robot  # noqa: PLC0415
+
+    return [*layers, condition_layer([condition], controllers, chosen_robot(layers))]
+
+
+@dataclass
+class AblationSummary:
+    """Per (scenario, condition): the campaign id and ``{controller: (successes, n)}``."""
+
+    cells: dict[tuple[str, str], tuple[str, dict[str, tuple[int, int]]]] = field(
+        default_factory=dict)
+    errors: int = 0
+
+    def format(self) -> str:
+        lines = ["ablation (successes per controller)"]
+        for (scenario, condition), (cid, counts) in self.cells.items():
+            text = ", ".join(f"{c} {k}/{n}" for c, (k, n) in counts.items())
+            lines.append(f"  {scenario:<12} {condition:<22} {text}  [{cid}]")
+        return "\n".join(lines)
+
+
+def run_ablation(trials: Mapping[str, int], conditions: Sequence[str] | None = None,
+                 controllers: Sequence[str] = ABLATION_CONTROLLERS, seed: int = 0,
+                 workers: int = 1, backend: str = "local", db: str | Path = "results.sqlite",
+                 layers: Sequence[Layer] = (), progress: bool = True,
+                 ray_address: str | None = None,
+                 stream: TextIO | None = None) -> AblationSummary:
+    """Run (or resume) the ablation: ``trials[scenario]`` paired trials of each scenario in
+    ``trials`` under each condition.  Every tree is resolved (validated) before anything
+    runs.
+
+    Raises:
+        ConfigError: an unknown condition or scenario, an invalid tree.
+        CampaignInterrupted: Ctrl-C / SIGTERM (re-run to resume).
+    """
+    stream = stream if stream is not None else sys.stderr
+    controllers = tuple(controllers)
+    conditions = list(conditions) if conditions is not None else ablation_conditions()
+    for scenario, n in trials.items():
+        validate_request(scenario, n, controllers, workers, backend)
+    trees = {(s, c): campaign_tree(s, controllers, condition_layers(c, controllers, layers))
+             for s in trials for c in conditions}
+    summary = AblationSummary()
+    for scenario, n in trials.items():
+        base = campaign_tree(scenario, controllers, layers)
+        config = {**campaign_config(base), "controllers": list(controllers)}
+        sid = study_id("ablation", scenario, "preset", seed, config)
+        with ResultStore(db) as store:
+            store.register_study(sid, "ablation", scenario, "preset", config)
+        for condition in conditions:
+            result = run_scenario_campaign(scenario, n, controllers, seed, workers, backend, db,
+                                           ray_address=ray_address, progress=progress,
+                                           tree=trees[(scenario, condition)])
+            with ResultStore(db) as store:
+                store.add_study_point(sid, condition, condition, result.campaign_id)
+            print(f"[{condition}] " + format_summary(scenario, result, db), file=stream)
+            summary.cells[(scenario, condition)] = (result.campaign_id, result.counts)
+            summary.errors += result.errors
+    return summary
