@@ -66,10 +66,22 @@ def parse_values(text: str) -> list[Any]:
     items = [item.strip() for item in text.split(",")]
     if not text.strip() or any(not item for item in items):
         raise ConfigError(f"--values {text!r}: expected a comma-separated list, e.g. 600,900")
-    values = [parse_set(f"x={item}")[1] for item in items]
+    values = [_number_or_yaml(item) for item in items]
     if len({repr(v) for v in values}) != len(values):
         raise ConfigError(f"--values {text!r}: a value is repeated")
     return values
+
+
+def _number_or_yaml(item: str) -> Any:
+    """A value of ``--values``: YAML, with ``1e3``-style numbers read as numbers (YAML 1.1
+    reads them as strings)."""
+    value = parse_set(f"x={item}")[1]
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def point_tree(scenario: str, controllers: Sequence[str], layers: Sequence[Layer],
