@@ -14,6 +14,7 @@ __all__ = [
     "CampaignData",
     "campaign_robot",
     "campaigns_by_robot",
+    "criterion_text",
     "load_campaigns",
     "primary_campaigns",
     "select_campaign",
@@ -114,3 +115,20 @@ def campaigns_by_robot(campaigns: Sequence[CampaignData]) -> dict[str, list[Camp
     for camp in campaigns:
         groups.setdefault(campaign_robot(camp), []).append(camp)
     return dict(sorted(groups.items(), key=lambda kv: (kv[0] != "valkyrie", kv[0])))
+
+
+def criterion_text(camp: CampaignData | None) -> str:
+    """The campaign's success window in words, from its stored tree (stores written
+    before the ``criterion`` option: the fixed horizon)."""
+    if camp is None:
+        return "walks without falling"
+    scen = _scenario_cfg(camp.info)
+    scen = scen if isinstance(scen, Mapping) else {}
+    tree = _config(camp.info).get("tree")
+    gait = tree.get("gait", {}) if isinstance(tree, dict) else {}
+    if scen.get("criterion", "fixed") == "fixed":
+        return f"walks {float(scen.get('seconds', 5.0)):g} s without falling"
+    steps = gait.get("n_steps")
+    plan = f"the whole {steps}-step plan" if steps else "the whole plan"
+    return (f"no fall over {plan} and {float(scen.get('settle', 3.0)):g} s after the last "
+            "disturbance")

@@ -148,7 +148,7 @@ def _fig5(camp: CampaignData | None, path: Path) -> Path | None:
 
 def _outcome_at(camp: CampaignData, pick: Callable[[dict[str, Any]], bool]) -> str:
     rows = [r for r in camp.finished(OURS) if pick(r)]
-    return "walked 5 s" if rows and rows[0]["success"] else "fell"
+    return "walked" if rows and rows[0]["success"] else "fell"
 
 
 def _table_ii_chart(primary: Mapping[str, CampaignData], path: Path) -> Path | None:

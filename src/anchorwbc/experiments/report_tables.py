@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from .report_data import CampaignData
+from .report_data import CampaignData, criterion_text
 from .report_format import _fraction, _mark, _table, fmt_ci, fmt_p
 from .report_paper import (
     CROSS,
@@ -59,7 +59,7 @@ def _noise_sigma_mismatch(camp: CampaignData) -> list[int]:
 
 def _table_i(camp: CampaignData | None) -> list[str]:
     lines = ["## Table I — state-estimation noise", "",
-             "Success = walks 5 s without falling. Cells: our successes over the noise seeds "
+             f"Success = {criterion_text(camp)}. Cells: our successes over the noise seeds "
              "run at that level, then the paper's outcome (one trial per level).", ""]
     if camp is None:
         return lines + [f"Table I: {NOT_RUN} (no `noise` campaign in the database).", ""]
@@ -128,7 +128,11 @@ def _success_cell(succ: int, n: int) -> tuple[str, str]:
 def _table_ii(primary: Mapping[str, CampaignData]) -> list[str]:
     lines = ["## Table II — successful runs", "",
              "Our successes out of the N paired trials run, with 95 % Wilson intervals, beside "
-             "the paper's (of 100).", ""]
+             "the paper's (of 100). Success: "
+             + "; ".join(f"{TABLE_II_TITLES[s].lower()}: {criterion_text(primary.get(s))}"
+                         + (" and past the last brick" if s == "terrain" else "")
+                         for s in TABLE_II_SCENARIOS if primary.get(s) is not None) + ".",
+             ""]
     header = ("task", "Ours", "Ours 95% CI", "paper Ours", "Standard", "Standard 95% CI",
               "paper Standard")
     rows = []
@@ -201,8 +205,10 @@ def _energy_cells(camp: CampaignData, controller: str) -> dict[float, str]:
 
 
 def _table_iii(camp: CampaignData | None) -> list[str]:
-    lines = ["## Table III — approximate energy use ∫τᵀτ dt (×10^5) over 5 s of walking", "",
-             f"{CROSS} = fell. Cells read `ours (paper)`.", ""]
+    lines = ["## Table III — approximate energy use ∫τᵀτ dt (×10^5) over the trial", "",
+             f"{CROSS} = fell; success = {criterion_text(camp)} (the paper integrates over "
+             "5 s of walking, so a longer window gives larger values). Cells read "
+             "`ours (paper)`.", ""]
     if camp is None:
         return lines + [f"Table III: {NOT_RUN} (no `high_com` campaign in the database).", ""]
     paper_heights = [round(h, 4) for h in PAPER_TABLE_III["heights"]]
