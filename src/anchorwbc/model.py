@@ -14,9 +14,10 @@ v: base linear velocity in the world frame [m/s], base angular velocity in the b
 * ``com`` (= y1, eq. 6) [m] and ``J`` (3, nv) with d(com)/dt = J v,
 * ``mass`` — the total mass m [kg],
 * per foot: the sole frame's position [m], rotation, 6-D Jacobian (linear rows at the sole
-  point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2]; the four
-  contact corners' world-frame offsets from the sole point (``corner_offsets[side]``,
-  (4, 3) [m]) and stacked point Jacobians (``contact_jac[side]``, (12, nv): ṗ_cj = J_cj v,
+  point, angular rows, both in world coordinates) and J̇ v [m/s^2, rad/s^2]; the n contact
+  corners' world-frame offsets from the sole point (``corner_offsets[side]``, (n, 3) [m];
+  n = ``points_per_foot``, 4 by default, from the robot's feet) and stacked point Jacobians
+  (``contact_jac[side]``, (3n, nv): ṗ_cj = J_cj v,
   so ``contact_jac[side].T`` maps the corner forces to generalized forces), and the
   corners' J̇_c v (:meth:`NominalModel.corner_jdot_v`),
 * the torso body's rotation, angular-velocity Jacobian and J̇ v,
@@ -186,21 +187,27 @@ class NominalModel:
     def _setup_contacts(self, nv: int) -> None:
         """Buffers of the soles' contact corners.
 
-        Per foot: the corners' world-frame offsets o_j from the sole point (4, 3) and their
-        stacked point Jacobians [J_c1; …; J_c4] (12, nv) with J_cj = J_p − skew(o_j) J_r =
-        [I, −skew(o_j)] J_sole.  For all feet at once this is one product of the
-        block-diagonal map of the rows [I, −skew(o_j)] (12 per foot, 6 columns per foot)
-        with the stacked sole Jacobians; its −skew entries are written by one scatter."""
+        Per foot: the n corners' world-frame offsets o_j from the sole point (n, 3) and
+        their stacked point Jacobians [J_c1; …; J_cn] (3n, nv) with J_cj = J_p − skew(o_j) J_r
+        = [I, −skew(o_j)] J_sole (n = 4 by default).  For all feet at once this is one
+        product of the block-diagonal map of the rows [I, −skew(o_j)] (3n per foot, 6
+        columns per foot) with the stacked sole Jacobians; its −skew entries are written by
+        one scatter."""
         nf = len(SIDES)
         self._corners_local = [(np.asarray(self.robot.feet[s].corners, dtype=float),
                                 self.feet[s].rot) for s in SIDES]
-        self._offsets = np.zeros((4 * nf, 3))
-        self.corner_offsets = {s: self._offsets[4 * k:4 * k + 4] for k, s in enumerate(SIDES)}
-        self._corner_map = np.zeros((12 * nf, 6 * nf))
+        counts = {len(c) for c, _ in self._corners_local}
+        if len(counts) != 1:
+            raise ValueError(f"the feet have different numbers of contact points {counts}")
+        #: contact points per foot (the layout's force block: 3 per point)
+        self.points_per_foot = n = counts.pop()
+        self._offsets = np.zeros((n * nf, 3))
+        self.corner_offsets = {s: self._offsets[n * k:n * k + n] for k, s in enumerate(SIDES)}
+        self._corner_map = np.zeros((3 * n * nf, 6 * nf))
         idx, src, sign = [], [], []
         for k in range(nf):
-            for j in range(4):
-                r0, c0, corner = 12 * k + 3 * j, 6 * k, 4 * k + j
+            for j in range(n):
+                r0, c0, corner = 3 * n * k + 3 * j, 6 * k, n * k + j
                 self._corner_map[r0:r0 + 3, c0:c0 + 3] = np.eye(3)
                 # −skew(o) = [[0, o_z, −o_y], [−o_z, 0, o_x], [o_y, −o_x, 0]]
                 for row, col, comp, sgn in ((0, 1, 2, 1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0),
@@ -210,8 +217,9 @@ class NominalModel:
                     sign.append(sgn)
         self._cm_idx, self._cm_src = np.array(idx), np.array(src)
         self._cm_sign = np.array(sign)
-        self._corner_jac = np.zeros((12 * nf, nv))
-        self.contact_jac = {s: self._corner_jac[12 * k:12 * k + 12] for k, s in enumerate(SIDES)}
+        self._corner_jac = np.zeros((3 * n * nf, nv))
+        self.contact_jac = {s: self._corner_jac[3 * n * k:3 * n * (k + 1)]
+                            for k, s in enumerate(SIDES)}
         self._sole_jacs = self._kin[0:6 * nf]  # the feet are the first frames
 
     def __getstate__(self) -> dict:
@@ -265,25 +273,26 @@ class NominalModel:
         dot(self._centroidal, self.v, out=self._momenta)
         np.multiply(self.J[2], self.mass * GRAVITY, out=self._tau_g)
         np.multiply(self.damping_diag, self.v, out=self._damping)
+        n = self.points_per_foot
         for k, (corners, rot) in enumerate(self._corners_local):
-            dot(corners, rot.T, out=self._offsets[4 * k:4 * k + 4])
+            dot(corners, rot.T, out=self._offsets[n * k:n * k + n])
         self._corner_map.flat[self._cm_idx] = self._cm_sign * self._offsets.reshape(-1)[
             self._cm_src]
         dot(self._corner_map, self._sole_jacs, out=self._corner_jac)
 
     # -- contact points -----------------------------------------------------------------
     def corner_positions(self, side: str) -> np.ndarray:
-        """(4, 3) world positions [m] of the sole's contact corners."""
+        """(n, 3) world positions [m] of the sole's contact points (n = 4 corners by default)."""
         foot = self.feet[side]
         return foot.pos + self.robot.feet[side].corners @ foot.rot.T
 
     def corner_jacobians(self, side: str) -> np.ndarray:
-        """(4, 3, nv) point Jacobians J_cj of the sole's corners: ṗ_cj = J_cj v (a copy of
-        ``contact_jac[side]``, the (12, nv) stack updated in place)."""
-        return self.contact_jac[side].reshape(4, 3, self.nv).copy()
+        """(n, 3, nv) point Jacobians J_cj of the sole's contact points: ṗ_cj = J_cj v (a copy
+        of ``contact_jac[side]``, the (3n, nv) stack updated in place)."""
+        return self.contact_jac[side].reshape(self.points_per_foot, 3, self.nv).copy()
 
     def corner_jdot_v(self, side: str) -> np.ndarray:
-        """(4, 3) J̇_cj v [m/s²] of the corners: J̇_p v + α_v × r + ω × (ω × r)."""
+        """(n, 3) J̇_cj v [m/s²] of the contact points: J̇_p v + α_v × r + ω × (ω × r)."""
         foot = self.feet[side]
         r = self.corner_positions(side) - foot.pos
         omega, alpha = foot.vel[3:6], foot.jdot_v[3:6]

@@ -8,13 +8,17 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
 from pydantic import TypeAdapter
 
-SECTIONS = ("robot", "world", "gait", "estimator", "scenario", "controllers")
+SECTIONS = ("robot", "world", "gait", "estimator", "scenario", "controllers", "robot_model",
+            "gait_by_controller", "presets")
+#: Sections left out of :meth:`RunConfig.to_dict` while they hold their defaults, so that the
+#: default tree (and every campaign id hashed from it) is what it was before they existed.
+OPTIONAL_SECTIONS = ("robot_model", "gait_by_controller", "presets")
 
 
 
@@ -43,15 +47,20 @@ class RunConfig:
     gait: Any = None
     estimator: Any = None
     command: str = ""
+    robot_model: Any = None
+    gait_by_controller: dict[str, dict[str, Any]] = field(default_factory=dict)
+    presets: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         from anchorwbc.estimation import EstimatorConfig  # noqa: PLC0415
+        from anchorwbc.robots.variants import RobotModelOptions  # noqa: PLC0415
         from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
         from anchorwbc.world import WorldConfig  # noqa: PLC0415
 
         self.world = WorldConfig() if self.world is None else self.world
         self.gait = GaitParams() if self.gait is None else self.gait
         self.estimator = EstimatorConfig() if self.estimator is None else self.estimator
+        self.robot_model = RobotModelOptions() if self.robot_model is None else self.robot_model
 
     @property
     def controller_names(self) -> tuple[str, ...]:
@@ -64,13 +73,22 @@ class RunConfig:
                               f"{sorted(self.controllers) or 'none'}")
         return next(iter(self.controllers.items()))
 
+    def gait_of(self, name: str) -> Any:
+        """The gait controller ``name`` walks: ``gait`` with its ``gait_by_controller``
+        fields (which win over ``gait``, whatever the layer order)."""
+        override = self.gait_by_controller.get(name)
+        return dataclasses.replace(self.gait, **override) if override else self.gait
+
     def for_controller(self, name: str) -> RunConfig:
-        """The same tree with only controller ``name`` (one trial of a campaign)."""
-        return dataclasses.replace(self, controllers={name: self.controllers[name]})
+        """The same tree with only controller ``name`` (one trial of a campaign), its
+        per-controller gait applied to ``gait`` (and dropped from ``gait_by_controller``)."""
+        return dataclasses.replace(self, controllers={name: self.controllers[name]},
+                                   gait=self.gait_of(name), gait_by_controller={})
 
     def to_dict(self) -> dict[str, Any]:
-        """The tree as plain JSON-ready data (lists, not tuples; no NaN), in section order."""
-        return {
+        """The tree as plain JSON-ready data (lists, not tuples; no NaN), in section order.
+        The :data:`OPTIONAL_SECTIONS` appear only when they differ from their defaults."""
+        out = {
             "robot": self.robot,
             "world": dump(self.world),
             "gait": dump(self.gait),
@@ -78,6 +96,14 @@ class RunConfig:
             "scenario": dump(self.scenario),
             "controllers": {name: dump(cfg) for name, cfg in sorted(self.controllers.items())},
         }
+        if not self.robot_model.is_default:
+            out["robot_model"] = dump(self.robot_model)
+        if self.gait_by_controller:
+            out["gait_by_controller"] = strict_json(
+                {name: dict(values) for name, values in sorted(self.gait_by_controller.items())})
+        if self.presets:
+            out["presets"] = list(self.presets)
+        return out
 
     def to_yaml(self) -> str:
         """The tree as YAML: mappings in block style, lists of numbers inline."""

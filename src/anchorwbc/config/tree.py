@@ -10,7 +10,18 @@ Sections (each a dataclass that owns its defaults; nothing else writes them):
 ``scenario``    the command's (or campaign scenario's) own options dataclass
 ``controllers`` ``{name: config}``: each *run* controller's own dataclass (its registered
                 ``config_class``), with its rate, solver, μ, gains and task weights
+``robot_model`` :class:`anchorwbc.robots.variants.RobotModelOptions`: armature scale and
+                the feet's contact patch, in the world's and the controller's models
+``gait_by_controller``  ``{name: {gait field: value}}``: a run controller's own gait fields
+                (they win over ``gait`` for that controller, e.g. the paper's step lengths)
+``presets``     the names of the ``--preset`` layers applied (provenance, set by them)
 ==============  ============================================================================
+
+The last three sections are optional: :meth:`RunConfig.to_dict` (what ``config show``
+prints and the campaign ids hash) leaves them out while they hold their defaults.  A tree
+with a single controller walks that controller's gait (``gait`` already has its
+``gait_by_controller`` fields); a campaign's trial gets it from
+:meth:`RunConfig.for_controller`.
 
 A tree is resolved from *layers* (partial nested dicts) applied in order over the
 dataclasses' defaults: the command's own defaults (e.g. the benchmark's 1 kHz control),
@@ -82,6 +93,7 @@ def make_schema(command: str, scenario: type, controllers: Sequence[str]) -> Sch
     """The schema of a command running ``controllers`` (registered names)."""
     from anchorwbc.controllers import config_class, controller_names  # noqa: PLC0415
     from anchorwbc.estimation import EstimatorConfig  # noqa: PLC0415
+    from anchorwbc.robots.variants import RobotModelOptions  # noqa: PLC0415
     from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
     from anchorwbc.world import WorldConfig  # noqa: PLC0415
 
@@ -93,7 +105,8 @@ def make_schema(command: str, scenario: type, controllers: Sequence[str]) -> Sch
     if len(set(controllers)) != len(controllers):
         raise ConfigError(f"duplicate controllers in {list(controllers)}")
     return Schema(command, scenario, {n: config_class(n) for n in controllers}, tuple(known),
-                  {"world": WorldConfig, "gait": GaitParams, "estimator": EstimatorConfig})
+                  {"world": WorldConfig, "gait": GaitParams, "estimator": EstimatorConfig,
+                   "robot_model": RobotModelOptions})
 
 
 
@@ -140,7 +153,36 @@ def check_layer(schema: Schema, layer: Layer) -> None:
         if key == "controllers":
             _check_controllers(schema, value, layer.source)
             continue
+        if key == "gait_by_controller":
+            _check_gait_by_controller(schema, value, layer.source)
+            continue
+        if key == "presets":
+            _check_presets(value, layer.source)
+            continue
         _check_paths(value, schema.node(key)(), key, layer.source)
+
+
+def _check_gait_by_controller(schema: Schema, values: Any, source: str) -> None:
+    """``gait_by_controller: {name: {gait field: value}}``: run controllers, gait fields."""
+    from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
+
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"gait_by_controller = {_show(values)}: expected a mapping of "
+                          f"controller names ({source})")
+    running = ", ".join(schema.controllers) or "none"
+    for name, sub in values.items():
+        if name not in schema.controllers:
+            known = (f"not being run (running: {running})" if name in schema.all_controllers
+                     else f"an unknown controller{_suggest(str(name), schema.all_controllers)}")
+            raise ConfigError(f"gait_by_controller.{name}: the gait of {name!r}, {known} "
+                              f"({source})")
+        _check_paths(sub, GaitParams(), f"gait_by_controller.{name}", source)
+
+
+def _check_presets(values: Any, source: str) -> None:
+    if not isinstance(values, list | tuple) or not all(isinstance(v, str) for v in values):
+        raise ConfigError(f"presets = {_show(values)}: expected a list of preset names "
+                          f"({source})")
 
 
 
@@ -292,12 +334,41 @@ def resolve(schema: Schema, layers: Sequence[Layer]) -> RunConfig:
     given = tree.get("controllers", {})
     controllers = {name: _build(cls, given.get(name, {}), f"controllers.{name}")
                    for name, cls in schema.controllers.items()}
+    gaits = _build_gaits(sections["gait"], tree.get("gait_by_controller", {}))
     cfg = RunConfig(scenario=scenario, controllers=controllers, robot=robot,
-                    command=schema.command, **sections)
+                    command=schema.command, gait_by_controller=gaits,
+                    presets=tuple(tree.get("presets", ())), **sections)
+    if len(controllers) == 1:  # a stand/walk run (or one trial): walk its own gait
+        cfg = dataclasses.replace(cfg, gait=cfg.gait_of(next(iter(controllers))))
     _check_rates(cfg)
     _check_duration(cfg)
     _check_robot_names(cfg)
+    _check_robot_model(cfg)
     return cfg
+
+
+def _build_gaits(gait: Any, given: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """``gait_by_controller``, each controller's fields validated as a gait over ``gait``."""
+    out = {}
+    for name, values in given.items():
+        if not values:
+            continue
+        merged = _build(type(gait), {**dump_raw(gait), **values}, f"gait_by_controller.{name}")
+        out[name] = {key: getattr(merged, key) for key in values}
+    return out
+
+
+def _check_robot_model(cfg: RunConfig) -> None:
+    """The ``robot_model`` section can be applied to the robot (contact patches need a
+    robot built from a figures table)."""
+    if cfg.robot_model.is_default:
+        return
+    from anchorwbc.robots.variants import configured_robots  # noqa: PLC0415
+
+    try:
+        configured_robots(cfg.robot, cfg.robot_model)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 

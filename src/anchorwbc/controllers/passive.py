@@ -72,7 +72,8 @@ class PassiveController(ProposedController):
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
         base = super().layout(stance)
         return VariableLayout(base.nv, base.nu, stance, with_tau0=base.with_tau0,
-                              with_tau=base.with_tau, with_slack=True)
+                              with_tau=base.with_tau, with_slack=True,
+                              points_per_foot=base.points_per_foot)
 
     def extra_constraints(self) -> list:
         return [*super().extra_constraints(),

@@ -85,7 +85,8 @@ class ProposedController(WholeBodyController):
     # -- QP structure -------------------------------------------------------------------
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
         return VariableLayout(self.model.nv, self.model.nu, stance, with_tau0=self._full,
-                              with_tau=self._full or not self.config.eliminate_tau)
+                              with_tau=self._full or not self.config.eliminate_tau,
+                              points_per_foot=self.model.points_per_foot)
 
     def extra_constraints(self) -> list:
         return [InterfaceConstraint(full=self._full)]

@@ -56,7 +56,8 @@ class StandardController(WholeBodyController):
 
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
         return VariableLayout(self.model.nv, self.model.nu, stance, with_u2=False,
-                              with_tau=not self.config.eliminate_tau)
+                              with_tau=not self.config.eliminate_tau,
+                              points_per_foot=self.model.points_per_foot)
 
     def primary_tasks(self) -> list:
         return [ComAccelerationTask(self.config.com_weight)]

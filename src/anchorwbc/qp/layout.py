@@ -1,7 +1,7 @@
 """Decision-variable layout of the whole-body QP for one contact structure.
 
-x = [ v̇ (nv) | τ (nu) | f (3 per corner, 4 corners per stance foot) | u2 (3) | τ0 (nv)
-      | s (1) ]
+x = [ v̇ (nv) | τ (nu) | f (3 per corner, ``points_per_foot`` corners per stance foot, 4 by
+      default: the nominal model's ``points_per_foot``) | u2 (3) | τ0 (nv) | s (1) ]
 
 τ is a decision variable only with ``with_tau``; otherwise it is eliminated through the
 actuated rows of the dynamics (17), τ = M_a v̇ + h_a − (Σ J_cᵀ f)_a (see
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-CORNERS_PER_FOOT = 4
+CORNERS_PER_FOOT = 4  # the default: a sole's four corners
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,7 @@ class VariableLayout:
     with_tau0: bool = False
     with_tau: bool = True
     with_slack: bool = False
+    points_per_foot: int = CORNERS_PER_FOOT
     qdd: slice = field(init=False)
     tau: slice = field(init=False)
     f: slice = field(init=False)
@@ -50,23 +51,23 @@ class VariableLayout:
 
         object.__setattr__(self, "qdd", take(self.nv))
         object.__setattr__(self, "tau", take(self.nu if self.with_tau else 0))
-        object.__setattr__(self, "f", take(3 * CORNERS_PER_FOOT * len(self.stance)))
+        object.__setattr__(self, "f", take(3 * self.points_per_foot * len(self.stance)))
         object.__setattr__(self, "u2", take(3 if self.with_u2 else 0))
         object.__setattr__(self, "tau0", take(self.nv if self.with_tau0 else 0))
         object.__setattr__(self, "slack", take(1 if self.with_slack else 0))
         object.__setattr__(self, "n", i)
 
     def foot_forces(self, side: str) -> slice:
-        """Slice of the 12 corner-force components of one stance foot."""
+        """Slice of the 3n corner-force components of one stance foot (12 by default)."""
         k = self.stance.index(side)
-        start = self.f.start + 3 * CORNERS_PER_FOOT * k
-        return slice(start, start + 3 * CORNERS_PER_FOOT)
+        start = self.f.start + 3 * self.points_per_foot * k
+        return slice(start, start + 3 * self.points_per_foot)
 
     def normal_forces(self, side: str) -> slice:
-        """Slice (stride 3) of the four corners' normal components f_z of one stance foot."""
+        """Slice (stride 3) of the corners' normal components f_z of one stance foot."""
         fs = self.foot_forces(side)
         return slice(fs.start + 2, fs.stop, 3)
 
     @property
     def num_corners(self) -> int:
-        return CORNERS_PER_FOOT * len(self.stance)
+        return self.points_per_foot * len(self.stance)

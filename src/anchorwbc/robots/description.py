@@ -57,13 +57,16 @@ class Foot:
     """A foot: its link and the sole box (collision geometry) in the link frame.
 
     The *sole frame* is the centre of the bottom face of the sole box, axes of the foot
-    link.  The four *contact corners* are the corners of that bottom face.
+    link.  The *contact points* (:attr:`corners`) are the four corners of that bottom face,
+    or the ``points`` given (sole frame, z = 0; e.g. the paper's 8-point patch, see
+    :mod:`anchorwbc.robots.variants`).
     """
 
     side: str
     link: str
     box_size: tuple[float, float, float]  # full lengths x, y, z [m]
     box_pos: tuple[float, float, float]  # box centre in the link frame [m]
+    points: tuple[tuple[float, float, float], ...] | None = None  # sole frame [m]
 
     @property
     def sole_pos(self) -> np.ndarray:
@@ -74,7 +77,10 @@ class Foot:
 
     @property
     def corners(self) -> np.ndarray:
-        """(4, 3) contact corners in the sole frame [m], CCW seen from above."""
+        """(n, 3) contact points in the sole frame [m]: by default the sole box's four
+        bottom corners, CCW seen from above; else :attr:`points`."""
+        if self.points is not None:
+            return np.array(self.points, dtype=float)
         hx, hy = 0.5 * self.box_size[0], 0.5 * self.box_size[1]
         return np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
 

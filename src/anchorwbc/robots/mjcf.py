@@ -112,6 +112,23 @@ def _add_shape(body: ET.Element, link: str, shape: LinkShape, collide: bool) -> 
     ET.SubElement(body, "geom", attrs)
 
 
+#: Radius [m] of the spheres of a foot's given contact points (:attr:`Foot.points`).
+POINT_RADIUS = 0.005
+
+
+def _add_contact_points(body: ET.Element, foot, world: bool, contact: ContactParams) -> None:
+    """A foot's given contact points as spheres ``<side>_sole_geom_<j>`` touching the sole
+    plane (the sole box is then a drawing only)."""
+    for j, point in enumerate(foot.corners):
+        attrs = {"name": f"{foot.side}_sole_geom_{j}", "type": "sphere",
+                 "pos": _fmt(foot.sole_pos + point + [0.0, 0.0, POINT_RADIUS]),
+                 "size": _fmt([POINT_RADIUS]), "rgba": "0.9 0.2 0.2 1",
+                 "friction": _fmt([contact.friction, 0.005, 0.0001])}
+        if not world:
+            attrs.update(contype="0", conaffinity="0")
+        ET.SubElement(body, "geom", attrs)
+
+
 def _add_body(
     parent_el: ET.Element,
     desc: RobotDescription,
@@ -135,9 +152,11 @@ def _add_body(
             "rgba": _colour(link_name),
             "friction": _fmt([contact.friction, 0.005, 0.0001]),
         }
-        if not world:
+        if not world or foot.points is not None:
             attrs.update(contype="0", conaffinity="0")
         ET.SubElement(parent_el, "geom", attrs)
+        if foot.points is not None:
+            _add_contact_points(parent_el, foot, world, contact)
         ET.SubElement(parent_el, "site", {"name": f"{foot.side}_sole", "pos": _fmt(foot.sole_pos),
                                            "size": "0.01", "rgba": "1 0 0 0.5"})
     elif link_name in desc.shapes:

@@ -32,9 +32,9 @@ from anchorwbc.estimation import make_estimator
 from anchorwbc.model import NominalModel
 from anchorwbc.planning.reference import min_jerk
 from anchorwbc.recorder import Recorder
-from anchorwbc.robots import load_robot
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.robot import PAPER_TARGET
+from anchorwbc.robots.variants import run_robots
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import RobotState, World, WorldConfig
 
@@ -101,9 +101,9 @@ def run_stand(config: RunConfig | None = None, media=None, on_step=None) -> Stan
     options: StandOptions = config.scenario
     options.validate()
     name, ccfg = config.only_controller()
-    robot = load_robot(config.robot)
+    robot, controller_robot = run_robots(config)
     world = World(robot, config.world, visual=media is not None)
-    controller = make_controller(name, NominalModel(robot), ccfg)
+    controller = make_controller(name, NominalModel(controller_robot), ccfg)
     feet_mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.target is None:
         target = world.com()

@@ -38,6 +38,7 @@ from anchorwbc.planning.reference import WalkReference
 from anchorwbc.recorder import Recorder
 from anchorwbc.robots import Robot, load_robot
 from anchorwbc.robots.description import SIDES
+from anchorwbc.robots.variants import run_robots
 from anchorwbc.simulation import RunResult, run_closed_loop
 from anchorwbc.world import World, WorldConfig
 
@@ -158,7 +159,7 @@ def export_plan(config: RunConfig, path: str) -> FootstepPlan:
     schema of :mod:`anchorwbc.planning.footsteps`): a file to edit and walk with ``--plan``."""
     from anchorwbc.planning.footsteps import save_plan  # noqa: PLC0415
 
-    world = World(load_robot(config.robot), config.world)
+    world = World(run_robots(config)[0], config.world)
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     plan = _generated_plan(config, (float(mid[0]), float(mid[1]), 0.0))
     save_plan(plan, path)
@@ -171,9 +172,9 @@ def build_walk(config: RunConfig, visual: bool = False) -> WalkSetup:
     draws the robot's meshes, for videos)."""
     name, ccfg = config.only_controller()
     options: WalkOptions = config.scenario
-    robot = load_robot(config.robot)
+    robot, controller_robot = run_robots(config)
     world = World(robot, config.world, visual=visual)
-    controller = make_controller(name, NominalModel(robot), ccfg)
+    controller = make_controller(name, NominalModel(controller_robot), ccfg)
     g = config.gait
     mid = 0.5 * (world.sole_pose("left")[0] + world.sole_pose("right")[0])
     if options.plan_file is not None:
