@@ -36,20 +36,32 @@ def controller_list(args: argparse.Namespace) -> list[str]:
 
 def resolve_tree(args: argparse.Namespace, command: str):
     """The resolved tree of ``command`` from the parsed arguments (validated)."""
-    from anchorwbc.config import gait_preset_layer, resolve_command  # noqa: PLC0415
+    from anchorwbc.config import resolve_command  # noqa: PLC0415
 
     controllers = controller_list(args)
     aliases: list[Alias] = list(getattr(args, "aliases", []))
-    presets = [gait_preset_layer(args.preset)] if getattr(args, "preset", None) else []
     scenario = getattr(args, "scenario", None) if command == "campaign" else None
     bare = "scenario" if command == "campaign" else None
-    layers = user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+    layers = user_layers(args, aliases, controllers, bare_section=bare,
+                         presets=presets_of(args, controllers))
     if command == "campaign" and scenario is None:
         from anchorwbc.config import ConfigError  # noqa: PLC0415
 
         raise ConfigError("config show campaign needs a scenario, e.g. "
                           "`anchorwbc config show campaign push`")
     return resolve_command(command, controllers, layers, scenario=scenario)
+
+
+def presets_of(args: argparse.Namespace, controllers) -> list:
+    """The ``--preset`` layer (empty without the option), for the robot the other layers
+    choose."""
+    from anchorwbc.config import preset_layer  # noqa: PLC0415
+    from anchorwbc.config.commands import chosen_robot  # noqa: PLC0415
+
+    if not getattr(args, "preset", None):
+        return []
+    robot = chosen_robot(user_layers(args))
+    return [preset_layer(args.preset, controllers, robot)]
 
 
 def default_controllers(command: str) -> tuple[str, ...]:

@@ -79,7 +79,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    layers = user_layers(args)
+    from anchorwbc.cli.args import presets_of  # noqa: PLC0415
+    from anchorwbc.experiments.reproduce import REPRODUCE_CONTROLLERS  # noqa: PLC0415
+
+    layers = user_layers(args, presets=presets_of(args, REPRODUCE_CONTROLLERS))
     t0 = time.perf_counter()
     try:
         path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,

@@ -7,7 +7,13 @@ import argparse
 
 from anchorwbc.cli.args import BENCH_ALIASES, STAND_ALIASES, WALK_ALIASES
 from anchorwbc.cli.experiments import cmd_campaign, cmd_campaigns, cmd_report, cmd_reproduce
-from anchorwbc.cli.runs import cmd_bench, cmd_config_show, cmd_stand, cmd_walk
+from anchorwbc.cli.runs import (
+    cmd_bench,
+    cmd_config_presets,
+    cmd_config_show,
+    cmd_stand,
+    cmd_walk,
+)
 from anchorwbc.config.flags import add_controller_flags, add_tree_options, default_of
 
 
@@ -123,14 +129,11 @@ def _add_stand_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_walk_parser(sub: argparse._SubParsersAction) -> None:
-    from anchorwbc.scenarios.walk import PRESETS, GaitParams  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import GaitParams  # noqa: PLC0415
 
     walk = sub.add_parser("walk", help="walk a footstep plan tracked through the LIP template")
     walk.add_argument("--controller", default="proposed",
                       help="registered controller: proposed (default), standard, ...")
-    walk.add_argument("--preset", choices=list(PRESETS), default=None,
-                      help="gait preset: default (8 x 0.5 m, 1 s + 1 s) or fast (0.4 m, "
-                           "0.8+0.2 s); a layer under --config/--set")
     g = GaitParams
     walk.add_argument("--n-steps", type=int, dest="n_steps",
                       help=f"number of steps ({default_of(g, 'n_steps')})")
@@ -169,7 +172,8 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> None:
 
 def _add_config_parser(sub: argparse._SubParsersAction) -> None:
     cfg = sub.add_parser("config", help="the configuration tree: `config show COMMAND` prints "
-                                        "the resolved tree as YAML")
+                                        "the resolved tree as YAML, `config presets` the "
+                                        "presets")
     csub = cfg.add_subparsers(dest="config_command", required=True)
     show = csub.add_parser("show", help="print the resolved tree of a command as YAML")
     show.add_argument("target_command", metavar="COMMAND",
@@ -180,13 +184,19 @@ def _add_config_parser(sub: argparse._SubParsersAction) -> None:
     show.add_argument("--controller", default=None, help="the controller of stand/walk")
     show.add_argument("--controllers", default=None,
                       help="comma-separated controllers (campaign, bench, reproduce)")
-    show.add_argument("--preset", default=None, help="walk: gait preset")
     for flag in ("--control-rate", "--world-rate", "--kappa", "--kd", "--lip-gain", "--mu"):
         show.add_argument(flag, type=float, help=argparse.SUPPRESS)
     for flag in ("--solver", "--formulation", "--reference", "--plan"):
         show.add_argument(flag, help=argparse.SUPPRESS)
     add_tree_options(show)
     show.set_defaults(func=cmd_config_show)
+    presets = csub.add_parser("presets", help="list the --preset names (gait presets and the "
+                                              "paper's conditions) with their summaries and "
+                                              "sources")
+    presets.add_argument("--values", action="store_true",
+                         help="also print the tree values each preset sets (for the default "
+                              "controllers proposed, passive, standard)")
+    presets.set_defaults(func=cmd_config_presets)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -162,3 +162,27 @@ def cmd_config_show(args: argparse.Namespace) -> int:
         args.controllers = ",".join(default_controllers(command))
     sys.stdout.write(resolve_tree(args, command).to_yaml())
     return 0
+
+
+def cmd_config_presets(args: argparse.Namespace) -> int:
+    """Print every ``--preset`` name with its summary and source (and, with ``--values``,
+    the tree values it sets for the controllers proposed, passive and standard)."""
+    from anchorwbc.conditions import CONDITIONS, PAPER_FACTORS, describe  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import PRESETS  # noqa: PLC0415
+
+    controllers = ("proposed", "passive", "standard")
+    lines = ["gait presets:"]
+    for name, values in PRESETS.items():
+        fields = ", ".join(f"{k}={v:g}" for k, v in values.items()) or "the default gait"
+        lines.append(f"  {name:<22} {fields}")
+    lines += ["", f"the paper's conditions (factors: {', '.join(PAPER_FACTORS)}; see "
+                  "anchorwbc.conditions):"]
+    for cond in CONDITIONS.values():
+        lines.append(f"  {cond.name:<22} {cond.summary}")
+        lines.append(f"  {'':<22} source: {cond.source}")
+        if args.values:
+            lines += [f"  {'':<22}   {line}" for line in
+                      describe(cond.values(controllers, "valkyrie"))]
+    lines += ["", "combine them comma-separated, applied in order: --preset fast,paper_feet"]
+    print("\n".join(lines))
+    return 0

@@ -16,6 +16,9 @@ from anchorwbc.config.commands import (
     NoOptions,
     command_defaults,
     gait_preset_layer,
+    parse_presets,
+    preset_layer,
+    preset_names,
     resolve_command,
     scenario_class,
     schema_for,
@@ -38,5 +41,6 @@ from anchorwbc.config.tree import (
 
 __all__ = ["COMMANDS", "SECTIONS", "ConfigError", "Layer", "NoOptions", "RunConfig", "Schema",
            "command_defaults", "dump", "gait_preset_layer", "load_config_file", "make_schema",
-           "parse_set", "resolve", "resolve_command", "scenario_class", "schema_for",
-           "sets_layer", "strict_json", "tree_from_dict"]
+           "parse_presets", "parse_set", "preset_layer", "preset_names", "resolve",
+           "resolve_command", "scenario_class", "schema_for", "sets_layer", "strict_json",
+           "tree_from_dict"]

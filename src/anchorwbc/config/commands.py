@@ -77,6 +77,48 @@ def gait_preset_layer(name: str) -> Layer:
     return Layer(f"--preset {name}", {"gait": preset_values(name)})
 
 
+def preset_names() -> list[str]:
+    """Every ``--preset`` name: the gait presets, then the paper's conditions."""
+    from anchorwbc.conditions import CONDITIONS  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import PRESETS  # noqa: PLC0415
+
+    return [*PRESETS, *CONDITIONS]
+
+
+def parse_presets(text: str | Sequence[str]) -> list[str]:
+    """``"fast,paper_feet"`` (or a list) -> ``["fast", "paper_feet"]``, names checked."""
+    from anchorwbc.conditions import unknown_name  # noqa: PLC0415
+
+    items = text.split(",") if isinstance(text, str) else list(text)
+    names = [n.strip() for n in items if n.strip()]
+    if not names:
+        raise ConfigError(f"--preset {text!r}: no preset named; presets: "
+                          f"{', '.join(preset_names())}")
+    known = preset_names()
+    for name in names:
+        if name not in known:
+            raise unknown_name(name, known)
+    return names
+
+
+def preset_layer(names: str | Sequence[str], controllers: Sequence[str],
+                 robot: str = "valkyrie") -> Layer:
+    """ONE layer of the ``--preset`` names, applied in order: gait presets (``default``,
+    ``fast``: fields of ``gait``) and the paper's conditions (:mod:`anchorwbc.conditions`),
+    with ``presets`` set to the names (provenance)."""
+    from anchorwbc.conditions import CONDITIONS  # noqa: PLC0415
+    from anchorwbc.config.layers import merge  # noqa: PLC0415
+    from anchorwbc.scenarios.walk import preset_values  # noqa: PLC0415
+
+    names = parse_presets(names)
+    values: dict[str, Any] = {}
+    for name in names:
+        part = (CONDITIONS[name].values(tuple(controllers), robot) if name in CONDITIONS
+                else {"gait": preset_values(name)})
+        values = merge(values, part)
+    return Layer(f"--preset {','.join(names)}", {**values, "presets": names})
+
+
 def schema_for(command: str, controllers: Sequence[str],
                scenario: str | None = None) -> Schema:
     return make_schema(command if scenario is None else f"{command} {scenario}",

@@ -3,7 +3,8 @@
 Every tree command takes ``--config FILE.yaml`` (a partial tree) and repeatable
 ``--set PATH=VALUE``.  The older flags stay as aliases into the tree; their help texts read
 the defaults from the dataclasses that own them.  Layers apply in this order: the command's
-defaults, the robot's defaults, ``--preset``, ``--config``, ``--robot``, the alias flags,
+defaults, the robot's defaults, ``--preset NAME[,NAME...]`` (gait presets and the paper's
+conditions, :mod:`anchorwbc.conditions`), ``--config``, ``--robot``, the alias flags,
 ``--set`` (later wins).
 """
 
@@ -58,6 +59,10 @@ class Alias:
 def add_tree_options(parser: argparse.ArgumentParser) -> None:
     """``--config`` and ``--set`` (every tree command)."""
     g = parser.add_argument_group("configuration tree (see `anchorwbc config show`)")
+    g.add_argument("--preset", metavar="NAME[,NAME...]", default=None,
+                   help="named presets, applied in order before --config: the gait presets "
+                        "default, fast and the paper's conditions (paper, paper_feet, ...; "
+                        "`anchorwbc config presets` lists them)")
     g.add_argument("--config", metavar="FILE.yaml", dest="config_file",
                    help="a partial configuration tree (YAML), applied over the defaults")
     g.add_argument("--robot", metavar="NAME|PATH", default=None,

@@ -234,7 +234,9 @@ def _finish(result, trial: tuple[Any, RunConfig], t0: float, success: bool,
 
 def run_noise(config: RunConfig, dist: dict) -> dict:
     t0 = time.perf_counter()
-    est = EstimatorConfig("noisy", dist["sigma_p_mm"] * 1e-3,
+    # the tree's estimator kind picks where the noise goes (condition paper_noise)
+    kind = "noisy_reference" if config.estimator.kind == "noisy_reference" else "noisy"
+    est = EstimatorConfig(kind, dist["sigma_p_mm"] * 1e-3,
                           float(np.radians(dist["sigma_r_deg"])), dist["sigma_v_mm_s"] * 1e-3,
                           seed=dist["noise_seed"])
     result, trial = _walk(replace(config, estimator=est))
