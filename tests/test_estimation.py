@@ -112,3 +112,26 @@ def test_make_estimator_of_a_noisy_config(state):
 def test_negative_sigma_rejected():
     with pytest.raises(ValueError, match="non-negative"):
         NoisyEstimator(0.01, -0.1, 0.0)
+
+
+def test_reference_code_noise_lands_on_pitch_yaw_and_the_first_joint(state):
+    """paper_noise: σr on pitch and yaw (not roll) and on q[7] (torsoYaw), as the reference
+    code's q[4:7] of Drake's [x, y, z, roll, pitch, yaw, joints] state."""
+    from anchorwbc.estimation import ReferenceCodeNoise, quat_to_rpy, rpy_to_quat
+
+    rpy0 = np.array(quat_to_rpy(state.q[3:7]))
+    back = rpy_to_quat(*rpy0)
+    assert np.allclose(back, state.q[3:7]) or np.allclose(back, -state.q[3:7])
+    est = make_estimator(EstimatorConfig("noisy_reference", SIGMA_P, SIGMA_R, SIGMA_V, seed=5))
+    assert isinstance(est, ReferenceCodeNoise)
+    out = _draws(est, state, 2000)
+    d_rpy = np.array([np.array(quat_to_rpy(s.q[3:7])) - rpy0 for s in out])
+    np.testing.assert_allclose(d_rpy[:, 0], 0.0, atol=1e-9)  # roll: no noise
+    np.testing.assert_allclose(d_rpy[:, 1:].std(axis=0), SIGMA_R, rtol=STD_RTOL)
+    d_joint = np.array([s.q[7] - state.q[7] for s in out])
+    assert d_joint.std() == pytest.approx(SIGMA_R, rel=STD_RTOL)
+    for s in out[:50]:
+        np.testing.assert_array_equal(s.q[8:], state.q[8:])
+        np.testing.assert_array_equal(s.v[3:], state.v[3:])
+    dp = np.array([s.q[0:3] - state.q[0:3] for s in out])
+    np.testing.assert_allclose(dp.std(axis=0), SIGMA_P, rtol=STD_RTOL)
