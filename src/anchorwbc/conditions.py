@@ -64,8 +64,10 @@ The conditions (``PAPER_FACTORS``, in this order; ``paper`` is all of them):
 ``paper_friction``
     The QP's friction pyramid: rows [±1, 0, −μ], [0, ±1, −μ] with μ = 0.1 (``self.mu = 0.1``,
     ``AddFrictionPyramidConstraint``), the same for both controllers; Drake's ground has
-    static 1.0 / dynamic 0.1 (``simulate_valkyrie.py``), combined with the feet's default
-    1.0 by Drake's rule 2 μa μb / (μa + μb) = 0.18.  Sets ``world.friction = 0.18`` and
+    static 1.0 / dynamic 0.1 (``simulate_valkyrie.py``); the feet's collision spheres carry
+    Drake's parser default (1.0, 1.0) (``default_friction()``, RobotLocomotion/drake
+    ``multibody/parsing/detail_common.h``); Drake combines them by 2 μa μb / (μa + μb), so
+    the dynamic coefficient of the foot-ground contact was 2·0.1·1/1.1 = 0.18.  Sets ``world.friction = 0.18`` and
     ``controllers.<each run>.mu = 0.1 √2 = 0.14142…``: our pyramid is *inscribed* in the cone
     of ``mu`` (faces at mu/√2, :mod:`anchorwbc.qp.constraints.friction`), so this value gives
     the reference's faces |f_x|, |f_y| ≤ 0.1 f_z exactly.
