@@ -67,10 +67,11 @@ The conditions (``PAPER_FACTORS``, in this order; ``paper`` is all of them):
     static 1.0 / dynamic 0.1 (``simulate_valkyrie.py``); the feet's collision spheres carry
     Drake's parser default (1.0, 1.0) (``default_friction()``, RobotLocomotion/drake
     ``multibody/parsing/detail_common.h``); Drake combines them by 2 μa μb / (μa + μb), so
-    the dynamic coefficient of the foot-ground contact was 2·0.1·1/1.1 = 0.18.  Sets ``world.friction = 0.18`` and
-    ``controllers.<each run>.mu = 0.1 √2 = 0.14142…``: our pyramid is *inscribed* in the cone
-    of ``mu`` (faces at mu/√2, :mod:`anchorwbc.qp.constraints.friction`), so this value gives
-    the reference's faces |f_x|, |f_y| ≤ 0.1 f_z exactly.
+    the dynamic coefficient of the foot-ground contact was 2·0.1·1/1.1 = 0.18.  Sets
+    ``world.friction = 0.18`` and ``controllers.<each run>.mu = 0.1 √2 = 0.14142…``: our
+    pyramid is *inscribed* in the cone of ``mu`` (faces at mu/√2,
+    :mod:`anchorwbc.qp.constraints.friction`), so this value gives the reference's faces
+    |f_x|, |f_y| ≤ 0.1 f_z exactly.
 ``paper_contact``
     Drake's discrete point-contact MultibodyPlant at ``time_step = 5e-3`` with
     ``set_penetration_allowance(0.002)`` (``simulate_valkyrie.py``; the controllers are

@@ -106,10 +106,10 @@ def _with_feet(robot: Robot, opts: RobotModelOptions) -> Robot:
                                            for s in feet})
 
 
-@lru_cache(maxsize=32)
 def configured_robots(name: str, opts: RobotModelOptions) -> tuple[Robot, Robot]:
-    """``(world robot, controller robot)`` of robot ``name`` under ``opts`` (cached; the
-    same object twice unless ``foot_patch_in`` is ``world``).
+    """``(world robot, controller robot)`` of robot ``name`` under ``opts``: at the defaults
+    the robot of :func:`~anchorwbc.robots.load_robot` itself, else a variant (cached per
+    robot object and options; the same object twice unless ``foot_patch_in`` is ``world``).
 
     Raises:
         ValueError: contact patches on a robot built from a model file.
@@ -119,6 +119,11 @@ def configured_robots(name: str, opts: RobotModelOptions) -> tuple[Robot, Robot]
     base = load_robot(name)
     if opts.is_default:
         return base, base
+    return _variants(base, opts)
+
+
+@lru_cache(maxsize=32)
+def _variants(base: Robot, opts: RobotModelOptions) -> tuple[Robot, Robot]:
     robot = base
     if opts.armature_scale != 1.0:
         robot = dataclasses.replace(robot, source=_scaled_armature_source(robot.source,
