@@ -37,13 +37,11 @@ def controller_list(args: argparse.Namespace) -> list[str]:
 def tree_layers(args: argparse.Namespace, command: str) -> list:
     """The user's layers of ``command`` from the parsed arguments (presets, ``--config``,
     alias flags, ``--set``; bare ``--set`` keys of a campaign are ``scenario.`` keys)."""
-    from anchorwbc.config import gait_preset_layer  # noqa: PLC0415
-
     controllers = controller_list(args)
     aliases: list[Alias] = list(getattr(args, "aliases", []))
-    presets = [gait_preset_layer(args.preset)] if getattr(args, "preset", None) else []
     bare = "scenario" if command == "campaign" else None
-    return user_layers(args, aliases, controllers, bare_section=bare, presets=presets)
+    return user_layers(args, aliases, controllers, bare_section=bare,
+                       presets=presets_of(args, controllers))
 
 
 def resolve_tree(args: argparse.Namespace, command: str):
@@ -59,6 +57,18 @@ def resolve_tree(args: argparse.Namespace, command: str):
         raise ConfigError("config show campaign needs a scenario, e.g. "
                           "`anchorwbc config show campaign push`")
     return resolve_command(command, controllers, layers, scenario=scenario)
+
+
+def presets_of(args: argparse.Namespace, controllers) -> list:
+    """The ``--preset`` layer (empty without the option), for the robot the other layers
+    choose."""
+    from anchorwbc.config import preset_layer  # noqa: PLC0415
+    from anchorwbc.config.commands import chosen_robot  # noqa: PLC0415
+
+    if not getattr(args, "preset", None):
+        return []
+    robot = chosen_robot(user_layers(args))
+    return [preset_layer(args.preset, controllers, robot)]
 
 
 def default_controllers(command: str) -> tuple[str, ...]:

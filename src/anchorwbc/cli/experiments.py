@@ -110,7 +110,7 @@ def cmd_ablation(args: argparse.Namespace) -> int:
     try:
         summary = run_ablation({s: args.trials for s in scenarios}, conditions,
                                controller_list(args), args.seed, _capped_workers(args),
-                               args.backend, args.db, user_layers(args),
+                               args.backend, args.db, tree_layers(args, "ablation"),
                                progress=not args.no_progress, ray_address=args.ray_address)
     except CampaignInterrupted:
         print("interrupted; re-run the same command to resume", file=sys.stderr)
@@ -144,7 +144,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    layers = user_layers(args)
+    from anchorwbc.cli.args import presets_of  # noqa: PLC0415
+    from anchorwbc.experiments.reproduce import REPRODUCE_CONTROLLERS  # noqa: PLC0415
+
+    layers = user_layers(args, presets=presets_of(args, REPRODUCE_CONTROLLERS))
     t0 = time.perf_counter()
     try:
         path = reproduce(args.out, workers=_capped_workers(args), quick=args.quick,
