@@ -26,9 +26,10 @@ from typing import TextIO
 from anchorwbc.config import Layer
 from anchorwbc.experiments.campaign import (
     campaign_config,
+    campaign_meta,
     campaign_tree,
     format_summary,
-    run_scenario_campaign,
+    run_scenario_campaigns,
     validate_request,
 )
 from anchorwbc.experiments.store import ResultStore
@@ -107,19 +108,28 @@ def run_ablation(trials: Mapping[str, int], conditions: Sequence[str] | None = N
     trees = {(s, c): campaign_tree(s, controllers, condition_layers(c, controllers, layers))
              for s in trials for c in conditions}
     summary = AblationSummary()
-    for scenario, n in trials.items():
-        base = campaign_tree(scenario, controllers, layers)
-        config = {**campaign_config(base), "controllers": list(controllers)}
-        sid = study_id("ablation", scenario, "preset", seed, config)
-        with ResultStore(db) as store:
+    requests, points = [], []
+    with ResultStore(db) as store:
+        for scenario, n in trials.items():
+            base = campaign_tree(scenario, controllers, layers)
+            config = {**campaign_config(base), "controllers": list(controllers)}
+            sid = study_id("ablation", scenario, "preset", seed, config)
             store.register_study(sid, "ablation", scenario, "preset", config)
-        for condition in conditions:
-            result = run_scenario_campaign(scenario, n, controllers, seed, workers, backend, db,
-                                           ray_address=ray_address, progress=progress,
-                                           tree=trees[(scenario, condition)])
-            with ResultStore(db) as store:
-                store.add_study_point(sid, condition, condition, result.campaign_id)
-            print(f"[{condition}] " + format_summary(scenario, result, db), file=stream)
-            summary.cells[(scenario, condition)] = (result.campaign_id, result.counts)
-            summary.errors += result.errors
+            for condition in conditions:
+                tree = trees[(scenario, condition)]
+                requests.append((scenario, n, controllers, tree))
+                cid = campaign_meta(scenario, n, controllers, seed, tree=tree).campaign_id
+                points.append((sid, scenario, condition, cid))
+    try:
+        results = run_scenario_campaigns(requests, seed, workers, backend, db, ray_address,
+                                         progress)
+    finally:  # a point exists as soon as its campaign is registered
+        with ResultStore(db) as store:
+            for sid, _, condition, cid in points:
+                if store.campaign(cid) is not None:
+                    store.add_study_point(sid, condition, condition, cid)
+    for (_, scenario, condition, _), result in zip(points, results, strict=True):
+        print(f"[{condition}] " + format_summary(scenario, result, db), file=stream)
+        summary.cells[(scenario, condition)] = (result.campaign_id, result.counts)
+        summary.errors += result.errors
     return summary

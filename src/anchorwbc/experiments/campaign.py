@@ -30,6 +30,7 @@ from anchorwbc.experiments.runner import (
     TrialSpec,
     build_specs,
     run_campaign,
+    run_campaigns,
 )
 from anchorwbc.experiments.scenarios import draw, get_scenario
 from anchorwbc.experiments.store import ResultStore
@@ -43,6 +44,7 @@ __all__ = [
     "campaign_tree",
     "format_summary",
     "run_scenario_campaign",
+    "run_scenario_campaigns",
     "validate_request",
 ]
 
@@ -173,6 +175,35 @@ def run_scenario_campaign(
         return run_campaign(store, meta, specs, run_trial, workers=workers, backend=backend,
                             ray_address=ray_address, progress=progress,
                             retry_errors=retry_errors)
+
+
+def run_scenario_campaigns(
+    requests: Sequence[tuple[str, int, Sequence[str], RunConfig]],
+    seed: int = 0,
+    workers: int = 1,
+    backend: str = "local",
+    db: str | Path = "results.sqlite",
+    ray_address: str | None = None,
+    progress: bool = True,
+    retry_errors: bool = True,
+) -> list[CampaignSummary]:
+    """Run (or resume) several campaigns ``(scenario, trials, controllers, resolved tree)``
+    through one worker pool (one start-up for all); one summary per request, in order.
+
+    Raises:
+        ValueError: an invalid request.
+        CampaignInterrupted: Ctrl-C / SIGTERM (recorded trials are kept; re-run to resume).
+    """
+    items = []
+    for scenario, trials, controllers, tree in requests:
+        controllers = tuple(controllers)
+        validate_request(scenario, trials, controllers, workers, backend)
+        meta = campaign_meta(scenario, trials, controllers, seed, tree=tree)
+        items.append((meta, campaign_specs(meta, tree)))
+    with ResultStore(db) as store:
+        return run_campaigns(store, items, run_trial, workers=workers, backend=backend,
+                             ray_address=ray_address, progress=progress,
+                             retry_errors=retry_errors)
 
 
 def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> str:

@@ -29,6 +29,7 @@ from .stats import mcnemar_exact, paired_counts
 __all__ = ["ablation_sections", "holm", "sign_test_of_gap"]
 
 OURS_CONDITION = "ours"
+PAPER_CONDITION = "paper"
 
 
 def holm(p_values: Sequence[float]) -> list[float]:
@@ -120,8 +121,8 @@ def _ranking(cells: Mapping[tuple[str, str], CampaignData], conditions: Sequence
              ) -> list[str]:
     """Δgap, covered share and Holm-adjusted sign-test p per factor (module docstring)."""
     entries = []  # (condition, scenario, gap, dgap, share, p, n)
-    for condition in conditions:
-        if condition == OURS_CONDITION:
+    for condition in [c for c in conditions if c != PAPER_CONDITION] + [PAPER_CONDITION]:
+        if condition == OURS_CONDITION or condition not in conditions:
             continue
         for scenario in TABLE_II_SCENARIOS:
             base, camp = cells.get((scenario, OURS_CONDITION)), cells.get((scenario, condition))
@@ -135,26 +136,31 @@ def _ranking(cells: Mapping[tuple[str, str], CampaignData], conditions: Sequence
             entries.append((condition, scenario, g1, g1 - g0, share, p, n))
     if not entries:
         return []
-    adjusted = holm([e[5] for e in entries])
+    family = [i for i, e in enumerate(entries) if e[0] != PAPER_CONDITION]
+    adjusted = dict(zip(family, holm([entries[i][5] for i in family]), strict=True))
     by_condition: dict[str, list[int]] = {}
     for i, e in enumerate(entries):
-        by_condition.setdefault(e[0], []).append(i)
+        if e[0] != PAPER_CONDITION:
+            by_condition.setdefault(e[0], []).append(i)
 
     def mean_share(cond: str) -> float:
         shares = [entries[i][4] for i in by_condition[cond] if entries[i][4] is not None]
         return sum(shares) / len(shares) if shares else float("-inf")
 
-    rows = []
+    def row(i: int) -> tuple:
+        c, s, g1, dg, share, p, n = entries[i]
+        return (f"**{c}** (all)" if c == PAPER_CONDITION else c, s, f"{g1:+.0f}",
+                f"{dg:+.0f}", "—" if share is None else f"{100 * share:.0f} %", n, fmt_p(p),
+                fmt_p(adjusted[i]) if i in adjusted else "(not in the family)")
+
+    rows = [row(i) for i, e in enumerate(entries) if e[0] == PAPER_CONDITION]
     for cond in sorted(by_condition, key=mean_share, reverse=True):
-        for i in by_condition[cond]:
-            c, s, g1, dg, share, p, n = entries[i]
-            rows.append((c, s, f"{g1:+.0f}", f"{dg:+.0f}",
-                         "—" if share is None else f"{100 * share:.0f} %", n, fmt_p(p),
-                         fmt_p(adjusted[i])))
+        rows += [row(i) for i in by_condition[cond]]
     text = ["Gap g = ours − standard success rate [percentage points]; Δg = its change from "
             "our defaults; share = Δg / (paper's gap − our gap); p = exact paired sign test "
-            "of the per-trial change of the gap, Holm-adjusted over every row of this table. "
-            "Rows ranked by the mean share over the Table II scenarios.", ""]
+            "of the per-trial change of the gap, Holm-adjusted over the single-factor rows. "
+            "`paper` (all factors) first, then the factors ranked by their mean share over "
+            "the Table II scenarios.", ""]
     return text + _table(("condition", "scenario", "g", "Δg", "share of the paper's gap",
                           "paired trials", "p", "p (Holm)"), rows)
 

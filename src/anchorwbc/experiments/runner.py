@@ -98,6 +98,7 @@ __all__ = [
     "error_row",
     "execute_trial",
     "run_campaign",
+    "run_campaigns",
     "trial_seed",
     "usable_cpus",
 ]
@@ -309,31 +310,64 @@ def run_campaign(
     Raises:
         CampaignInterrupted: On Ctrl-C/SIGTERM, after recorded trials are safely stored.
     """
+    (summary,) = run_campaigns(
+        store, [(campaign_meta, specs)], trial_fn, workers, backend, ray_address, progress,
+        retry_errors=retry_errors, in_process=in_process, on_result=on_result,
+        start_method=start_method, ray_init_kwargs=ray_init_kwargs)
+    return summary
+
+
+def run_campaigns(
+    store: ResultStore,
+    campaigns: Sequence[tuple[CampaignMeta | Mapping[str, Any], Iterable[TrialSpec]]],
+    trial_fn: TrialFn,
+    workers: int = 1,
+    backend: str = "local",
+    ray_address: str | None = None,
+    progress: bool = True,
+    *,
+    retry_errors: bool = True,
+    in_process: bool | None = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+    start_method: str = DEFAULT_START_METHOD,
+    ray_init_kwargs: Mapping[str, Any] | None = None,
+) -> list[CampaignSummary]:
+    """Run (or resume) several campaigns through one pool (one worker start-up for all,
+    e.g. the points of a sweep or an ablation); arguments as :func:`run_campaign`, one
+    summary per campaign in order.  On Ctrl-C, :class:`CampaignInterrupted` carries the
+    summary of the first campaign with unrecorded trials."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if backend == "local" and workers < 1:
         raise ValueError(f"local backend needs workers >= 1, got {workers}")
     if backend == "ray":
         _import_ray()  # fail early with the install hint
-    meta = _as_meta(campaign_meta)
-    all_specs = _validate(meta, specs)
-    _register(store, meta)
-    done = store.done_keys(meta.campaign_id, include_errors=not retry_errors)
-    todo = [spec for spec in all_specs if spec.key not in done]
-    keys = {spec.key for spec in all_specs}
-    initial, _ = _counts(store, meta.campaign_id, keys - {s.key for s in todo}, meta.controllers)
-    reporter = ProgressReporter(
-        len(all_specs),
-        meta.controllers,
-        initial=initial,
-        label=meta.campaign_id,
-        enabled=progress,
-    )
-    reporter.message(
-        f"campaign {meta.campaign_id} ({meta.scenario}): {len(all_specs)} trials, "
-        f"{len(all_specs) - len(todo)} already recorded, {len(todo)} to run "
-        f"[{backend}, workers={workers}]"
-    )
+    plans = []
+    for meta_like, specs in campaigns:
+        meta = _as_meta(meta_like)
+        all_specs = _validate(meta, specs)
+        _register(store, meta)
+        done = store.done_keys(meta.campaign_id, include_errors=not retry_errors)
+        plans.append((meta, all_specs, [spec for spec in all_specs if spec.key not in done]))
+    names = list(dict.fromkeys(name for meta, _, _ in plans for name in meta.controllers))
+    initial = {name: [0, 0] for name in names}
+    for meta, all_specs, todo in plans:
+        keys = {spec.key for spec in all_specs} - {s.key for s in todo}
+        for name, (k, n) in _counts(store, meta.campaign_id, keys, meta.controllers)[0].items():
+            initial[name][0] += k
+            initial[name][1] += n
+    n_all = sum(len(a) for _, a, _ in plans)
+    todo_all = [spec for _, _, todo in plans for spec in todo]
+    label = plans[0][0].campaign_id if len(plans) == 1 else f"{len(plans)} campaigns"
+    reporter = ProgressReporter(n_all, names, initial={k: (v[0], v[1]) for k, v in
+                                                       initial.items()},
+                                label=label, enabled=progress)
+    for meta, all_specs, todo in plans:
+        reporter.message(
+            f"campaign {meta.campaign_id} ({meta.scenario}): {len(all_specs)} trials, "
+            f"{len(all_specs) - len(todo)} already recorded, {len(todo)} to run "
+            f"[{backend}, workers={workers}]"
+        )
     recorder = _Recorder(store, reporter, on_result)
     options = {
         "ray_address": ray_address,
@@ -350,25 +384,26 @@ def run_campaign(
     elsewhere = 0
     try:
         with _sigterm_as_interrupt():
-            elsewhere = _run_claimed(store, todo, dispatch, retry_errors, reporter)
+            elsewhere = _run_claimed(store, todo_all, dispatch, retry_errors, reporter)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         reporter.close()
     if elsewhere:
         reporter.message(f"{elsewhere} of the trials to run were recorded by another process")
-    counts, errors = _counts(store, meta.campaign_id, keys, meta.controllers)
-    summary = CampaignSummary(
-        campaign_id=meta.campaign_id,
-        total=len(all_specs),
-        skipped=len(all_specs) - len(todo),
-        ran=recorder.ran,
-        errors=errors,
-        interrupted=interrupted,
-        wall_time_s=time.monotonic() - start,
-        counts=counts,
-    )
+    wall = time.monotonic() - start
+    summaries = []
+    for meta, all_specs, todo in plans:
+        keys = {spec.key for spec in all_specs}
+        counts, errors = _counts(store, meta.campaign_id, keys, meta.controllers)
+        ran = len(keys & store.done_keys(meta.campaign_id)) - (len(all_specs) - len(todo))
+        summaries.append(CampaignSummary(
+            campaign_id=meta.campaign_id, total=len(all_specs),
+            skipped=len(all_specs) - len(todo),
+            ran=max(ran, 0) if len(plans) > 1 else recorder.ran, errors=errors,
+            interrupted=interrupted, wall_time_s=wall, counts=counts))
     if interrupted:
         reporter.message(f"interrupted: {recorder.ran} trials recorded this run; re-run to resume")
-        raise CampaignInterrupted(summary)
-    return summary
+        unfinished = [s for s in summaries if s.skipped + s.ran < s.total] or summaries
+        raise CampaignInterrupted(unfinished[0])
+    return summaries

@@ -34,9 +34,11 @@ from anchorwbc.config.layers import parse_set, set_path
 from anchorwbc.config.run_config import SECTIONS
 from anchorwbc.experiments.campaign import (
     campaign_config,
+    campaign_meta,
     campaign_tree,
     format_summary,
     run_scenario_campaign,
+    run_scenario_campaigns,
     validate_request,
 )
 from anchorwbc.experiments.store import ResultStore
@@ -143,19 +145,31 @@ def run_sweep(scenario: str, param: str, values: Sequence[Any], trials: int,
     path = param_path(param)
     base = campaign_tree(scenario, controllers, layers)
     trees = [point_tree(scenario, controllers, layers, path, v) for v in values]
+    requests = [(scenario, trials, controllers, tree) for tree in trees]
+    ids = [campaign_meta(scenario, trials, controllers, seed, tree=t).campaign_id
+           for t in trees]
     with ResultStore(db) as store:
         sid = _study(store, "sweep", scenario, path, seed, base, controllers, {})
+    try:
+        results = run_scenario_campaigns(requests, seed, workers, backend, db, ray_address,
+                                         progress, retry_errors)
+    finally:  # the points exist as soon as their campaigns are registered
+        _add_points(db, sid, [(_label(v), v, cid) for v, cid in zip(values, ids, strict=True)])
     summary = SweepSummary(sid, scenario, path)
-    for value, tree in zip(values, trees, strict=True):
-        result = run_scenario_campaign(scenario, trials, controllers, seed, workers, backend,
-                                       db, ray_address=ray_address, progress=progress,
-                                       tree=tree, retry_errors=retry_errors)
-        with ResultStore(db) as store:
-            store.add_study_point(sid, _label(value), value, result.campaign_id)
+    for value, result in zip(values, results, strict=True):
         print(format_summary(scenario, result, db), file=stream)
         summary.points.append((value, result.campaign_id, result.counts))
         summary.errors += result.errors
     return summary
+
+
+def _add_points(db: str | Path, sid: str, points: Sequence[tuple[str, Any, str]]) -> None:
+    """Add the points whose campaigns are registered (an interrupted run may not have
+    registered them all)."""
+    with ResultStore(db) as store:
+        for label, value, cid in points:
+            if store.campaign(cid) is not None:
+                store.add_study_point(sid, label, value, cid)
 
 
 @dataclass
