@@ -4,13 +4,13 @@ ablation of the paper's conditions (issue: "explain our Table II").
 =================== ============================================ ============= =========
 study               what                                          full          ``--quick``
 =================== ============================================ ============= =========
-push sweep          ``push``, ``scenario.force`` 600-1600 N        10 trials x 6 2 x 3
-terrain sweep       ``terrain``, ``scenario.height`` 10-30 mm      10 trials x 5 2 x 3
+push sweep          ``push``, ``scenario.force`` 600-1600 N        8 trials x 6  2 x 3
+terrain sweep       ``terrain``, ``scenario.height`` 10-30 mm      6 trials x 5  2 x 3
 standing bisection  ``stand_push`` ``scenario.force`` in 0-4000 N  ±y, 31 N      ±y, 250 N
 ablation            Table II/I/III x {ours, paper, each factor}   see below     1 each
 =================== ============================================ ============= =========
 
-The ablation runs ``push``, ``model_error`` (10 trials), ``terrain`` (6), ``noise`` (6:
+The ablation runs ``push``, ``model_error`` (10 trials), ``terrain`` (5), ``noise`` (6:
 one per Table I level) and ``high_com`` (4: one per Table III height) under every condition
 (:func:`~anchorwbc.experiments.ablation.ablation_conditions`), for the paper's two
 controllers.  The sweeps and the ablation run ``proposed`` and ``standard``; the bisection
@@ -68,14 +68,14 @@ class BisectionPlan:
 
 
 SWEEPS = (
-    SweepPlan("push", "scenario.force", (600.0, 800.0, 1000.0, 1200.0, 1400.0, 1600.0), 10,
+    SweepPlan("push", "scenario.force", (600.0, 800.0, 1000.0, 1200.0, 1400.0, 1600.0), 8,
               (600.0, 1000.0, 1400.0), 2),
-    SweepPlan("terrain", "scenario.height", (0.010, 0.015, 0.020, 0.025, 0.030), 10,
+    SweepPlan("terrain", "scenario.height", (0.010, 0.015, 0.020, 0.025, 0.030), 6,
               (0.010, 0.020, 0.030), 2),
 )
 BISECTIONS = (BisectionPlan("stand_push", "scenario.force", 0.0, 4000.0, 31.25, 250.0,
                             ("+y", "-y")),)
-ABLATION_TRIALS = {"push": 10, "terrain": 6, "model_error": 10, "noise": 6, "high_com": 4}
+ABLATION_TRIALS = {"push": 10, "terrain": 5, "model_error": 10, "noise": 6, "high_com": 4}
 QUICK_ABLATION_TRIALS = {"push": 1, "terrain": 1, "model_error": 1, "noise": 1, "high_com": 1}
 
 #: Wall seconds per run with 2 workers (measured: see README "How long it takes").
