@@ -3,7 +3,8 @@ store's ablation studies alone (:mod:`.ablation`).
 
 * **Counts per condition**: for each condition (ours, the paper's, each factor alone) and
   scenario, each controller's successes of the paired trials and the exact McNemar p of ours
-  vs the standard QP; the paper's published row below.
+  vs the standard QP (for Table III also the ratio of the mean ∫τᵀτ dt, ours over the
+  standard QP's, over the trials both walked); the paper's published row below.
 * **Factors ranked**: the gap g = (ours' success rate − the standard QP's) in percentage
   points under each condition; its change from our defaults, Δg = g(condition) − g(ours);
   the share of the distance to the paper's gap it covers, Δg / (g_paper − g(ours)).  The
@@ -90,13 +91,27 @@ def _cells(studies: Sequence[StudyData], camps: Mapping[str, CampaignData]
     return cells, scenarios, conditions
 
 
+def _energy_ratio(camp: CampaignData) -> float | None:
+    """Table III: mean ∫τᵀτ dt of ours over the standard QP's, over the trials both walked."""
+    energy = {c: {int(r["trial"]): r["energy_tau2"] for r in camp.finished(c)
+                  if r["success"] and r["energy_tau2"] is not None} for c in (OURS, STANDARD)}
+    common = sorted(set(energy[OURS]) & set(energy[STANDARD]))
+    if not common:
+        return None
+    return sum(energy[OURS][t] for t in common) / sum(energy[STANDARD][t] for t in common)
+
+
 def _count_cell(camp: CampaignData | None) -> str:
     if camp is None:
         return "not run"
     a, b = camp.outcomes(OURS), camp.outcomes(STANDARD)
     pc = paired_counts(a, b)
     p = mcnemar_exact(pc["a_only"], pc["b_only"])
-    return f"{sum(a.values())}/{len(a)} vs {sum(b.values())}/{len(b)} (p {fmt_p(p)})"
+    text = f"{sum(a.values())}/{len(a)} vs {sum(b.values())}/{len(b)} (p {fmt_p(p)})"
+    if camp.scenario == "high_com":
+        ratio = _energy_ratio(camp)
+        text += "" if ratio is None else f"; ∫τᵀτ ratio {ratio:.3f}"
+    return text
 
 
 def _paper_cell(scenario: str) -> str:
@@ -106,7 +121,7 @@ def _paper_cell(scenario: str) -> str:
     if scenario == "noise":
         return (f"{sum(PAPER_TABLE_I[OURS])}/6 vs {sum(PAPER_TABLE_I[STANDARD])}/6 levels")
     if scenario == "high_com":
-        return "4/4 vs 2/4 heights"
+        return "4/4 vs 2/4 heights; ∫τᵀτ ratio 1.083 (the two heights both walked)"
     return "—"
 
 
