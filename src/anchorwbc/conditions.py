@@ -3,7 +3,7 @@
 Our defaults differ from the conditions under which Kurtz, Wensing and Lin ran their
 experiments (RA-L 2021, Sec. IV).  Each difference we can name is a *condition* here: a
 layer of the tree (:mod:`anchorwbc.config`) that sets the paper's value.  The sources are
-the paper (``/work/shared/paper``, Sec. IV) and its public reference implementation,
+the paper (Sec. IV) and its public reference implementation,
 https://github.com/vincekurtz/valkyrie_drake (files named below; last commit b34f687), which
 simulates Drake's Valkyrie model
 ``examples/valkyrie/urdf/urdf/valkyrie_A_sim_drake_one_neck_dof_wide_ankle_rom.urdf``
