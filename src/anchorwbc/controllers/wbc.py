@@ -132,7 +132,7 @@ class WholeBodyController(BaseController):
     def counters(self) -> dict[str, int]:
         """The warm-started solver's counts (warm hits, corrected, cold) and QP failures."""
         return {"warm_hits": self.solver.warm_hits, "corrected": self.solver.corrected,
-                "cold_solves": self.solver.cold_solves}
+                "cold_solves": self.solver.cold_solves, "skipped": self.solver.skipped}
 
     # -- shared ---------------------------------------------------------------------------
     def qp_for(self, stance: tuple[str, ...]) -> WholeBodyQP:

@@ -27,6 +27,16 @@ with a wrong-sign multiplier leave, violated ones enter: a primal-dual active-se
 most ``max_corrections`` times, and then the full problem is solved cold by the inner
 solver, whose multipliers (or, without them, the rows found at their bounds) seed the next
 step.  ``ActiveSetWarmStart(inner, enabled=False)`` always solves cold.
+
+Noisy states.  Under the paper's Table I estimation noise the QP changes so much from one
+step to the next (a fresh velocity error each step moves the interface terms of (8) by
+≈ 100 N) that the previous working set is almost never right: the warm attempt, its
+corrections and then the cold solve all ran, and the solve median went from 0.1 to 0.6 ms.
+So after ``skip_after`` consecutive failed warm attempts on a problem, the warm attempt is
+skipped (straight to the cold solver) except on every ``probe_every``-th step, which tries
+it again; one success restores it.  A skipped attempt only changes the answer where it
+would have succeeded, so clean runs (which never fail ``skip_after`` times in a row) are
+unchanged bit for bit.
 """
 
 from __future__ import annotations
@@ -122,31 +132,48 @@ class ActiveSetWarmStart:
 
     def __init__(self, inner: QPSolver, enabled: bool = True, max_corrections: int = 2,
                  tol: float = 1e-6, residual_rtol: float = 1e-8, dual_rtol: float = 1e-9,
-                 stationarity_rtol: float = 1e-9) -> None:
+                 stationarity_rtol: float = 1e-9, skip_after: int = 3,
+                 probe_every: int = 8) -> None:
         self.inner = inner
         self.name = f"{inner.name}+active-set" if enabled else inner.name
         self.enabled = enabled
         self.max_corrections = max_corrections
         self.tol, self.residual_rtol = tol, residual_rtol
         self.dual_rtol, self.stationarity_rtol = dual_rtol, stationarity_rtol
+        self.skip_after, self.probe_every = skip_after, max(1, probe_every)
         self._sets: dict[int, _WorkingSet] = {}
+        self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
         # counters: solves accepted from the previous set, after corrections, and cold
+        # (of which ``skipped`` without a warm attempt, see the module docstring)
         self.warm_hits = 0
         self.corrected = 0
         self.cold_solves = 0
+        self.skipped = 0
 
     def reset(self) -> None:
         self._sets.clear()
+        self._misses.clear()
+
+    def _attempt(self, key: int) -> bool:
+        """Whether to try the warm start on this problem now (see the module docstring)."""
+        misses = self._misses.get(key, 0)
+        return misses < self.skip_after or (misses - self.skip_after) % self.probe_every == 0
 
     def solve(self, problem: QPProblem) -> QPResult:
         if not self.enabled:
             return self.inner.solve(problem)
         t0 = time.perf_counter()
-        ws = self._sets.get(id(problem))
+        key = id(problem)
+        ws = self._sets.get(key)
         if ws is not None:
-            x = self._warm(problem, ws)
-            if x is not None:
-                return QPResult(x, True, "optimal (verified warm start)", _us(t0))
+            if self._attempt(key):
+                x = self._warm(problem, ws)
+                if x is not None:
+                    self._misses[key] = 0
+                    return QPResult(x, True, "optimal (verified warm start)", _us(t0))
+            else:
+                self.skipped += 1
+            self._misses[key] = self._misses.get(key, 0) + 1
         self.cold_solves += 1
         result = self.inner.solve(problem)
         if result.ok:
