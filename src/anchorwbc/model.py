@@ -212,6 +212,9 @@ class NominalModel:
         self._cm_sign = np.array(sign)
         self._corner_jac = np.zeros((12 * nf, nv))
         self.contact_jac = {s: self._corner_jac[12 * k:12 * k + 12] for k, s in enumerate(SIDES)}
+        # each foot's rows in the stack ``corner_jac`` (for the kernels of anchorwbc.kernels)
+        self.corner_jac = self._corner_jac
+        self.contact_rows = {s: (12 * k, 12 * k + 12) for k, s in enumerate(SIDES)}
         self._sole_jacs = self._kin[0:6 * nf]  # the feet are the first frames
 
     def __getstate__(self) -> dict:

@@ -46,6 +46,8 @@ import time
 import numpy as np
 from scipy.linalg import lapack
 
+from anchorwbc import kernels
+from anchorwbc.kernels import active_set as _kkt
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
 
 _dpotrf, _dposv, _dtrtrs = lapack.dpotrf, lapack.dposv, lapack.dtrtrs
@@ -220,45 +222,26 @@ class ActiveSetWarmStart:
                 ws: _WorkingSet) -> _WorkingSet | None:
         """None when (x, ν) satisfies the KKT conditions of the full problem (within the
         tolerances); otherwise the corrected working set (the same set when only the
-        accuracy failed)."""
+        accuracy failed): one primal-dual active-set step, inequalities whose multiplier
+        has the wrong sign leave the set, violated bounds and rows enter it.  The element-wise
+        checks are :func:`anchorwbc.kernels.active_set.kkt_verdict` (or its NumPy form)."""
         z = stack.dot(x)
         lower, upper = limits
-        excess = np.maximum(z - upper, lower - z)  # > 0 outside [lower, upper]
-        excess[ws.index] = -np.inf  # working entries: checked by their residual below
-        worst_sign = float((ws.sign * nu).min()) if nu.size else 0.0
         if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
             stat = p.h_diag * x + p.h_rows.T.dot(p.h_rows.dot(x)) + y
         else:
             stat = p.H.dot(x) + y
-        if (excess.max() <= self.tol
-                and worst_sign >= -self.dual_rtol * (1.0 + float(np.abs(nu).max()))
-                and float(np.abs(z[ws.index] - b).max()) <= self.tol + self.residual_rtol
-                * float(np.abs(b).max())
-                and float(np.abs(stat).max()) <= self.stationarity_rtol * (
-                    1.0 + float(np.abs(y).max()))):
+        verdict = _kkt.kkt_verdict if kernels.ENABLED else _kkt.kkt_verdict_numpy
+        ok, active, side = verdict(z, lower, upper, ws.index, ws.sign, ws.side, nu, b, stat,
+                                   y, self.tol, self.residual_rtol, self.dual_rtol,
+                                   self.stationarity_rtol)
+        if ok:
             return None
-        return self._corrected(p, stack, x, z, limits, nu, ws)
-
-    def _corrected(self, p: QPProblem, stack: np.ndarray, x: np.ndarray, z: np.ndarray,
-                   limits: np.ndarray, nu: np.ndarray, ws: _WorkingSet) -> _WorkingSet:
-        """One primal-dual active-set step: inequalities whose multiplier has the wrong sign
-        leave the set, violated bounds and rows enter it."""
         size = stack.shape[0]
         if not np.all(np.isfinite(x)):
             return _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
-        lower, upper = limits
-        above, below = z - upper > self.tol, lower - z > self.tol
-        above[ws.index] = False
-        below[ws.index] = False
-        wrong = ws.sign * nu < -self.dual_rtol * (1.0 + np.abs(nu).max())
         neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
-        keep = ~wrong[neq:]
-        active = np.concatenate([ws.index[neq:][keep], np.flatnonzero(above),
-                                 np.flatnonzero(below)])
-        side = np.concatenate([ws.side[neq:][keep], np.ones(np.count_nonzero(above)),
-                               -np.ones(np.count_nonzero(below))])
-        order = np.argsort(active, kind="stable")
-        return _WorkingSet(ws.index[:neq], active[order], side[order], size)
+        return _WorkingSet(ws.index[:neq], active, side, size)
 
     # -- seeding from a cold solve --------------------------------------------------------
     @staticmethod

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from anchorwbc import kernels
+from anchorwbc.kernels import qp_rows
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.layout import VariableLayout
 
@@ -68,8 +70,13 @@ class QPContext:
     def write_dynamics_rows(self, rows: np.ndarray, dofs: slice) -> None:
         """Write the rows ``dofs`` of (17) in x = [v̇ | … | f]: [M | −Σ J_cᵀ] (the τ and
         right-hand-side parts are the caller's)."""
-        lay = self.layout
-        rows[:, lay.qdd] = self.model.M[dofs]
+        lay, model = self.layout, self.model
+        if kernels.ENABLED:
+            src, dst = _foot_blocks(model, lay)
+            qp_rows.dynamics_rows(rows, model.M, model.corner_jac, dofs.start, lay.qdd.start,
+                                  src, dst)
+            return
+        rows[:, lay.qdd] = model.M[dofs]
         for side in lay.stance:
             np.negative(self.contact_jacobian_t(side)[dofs], out=rows[:, lay.foot_forces(side)])
 
@@ -105,3 +112,17 @@ class QPContext:
             return x[lay.tau].copy()
         t, t0 = self.tau_affine()
         return t.dot(x) + t0
+
+
+def _foot_blocks(model: NominalModel, lay: VariableLayout) -> tuple[np.ndarray, np.ndarray]:
+    """(rows of each stance foot in ``model.corner_jac`` (k, 2), its first force column (k,))
+    for :func:`anchorwbc.kernels.qp_rows.dynamics_rows`; cached on the model per layout."""
+    cache = model.__dict__.setdefault("_foot_blocks", {})
+    key = (lay.stance, lay.f.start)
+    blocks = cache.get(key)
+    if blocks is None:
+        src = np.array([model.contact_rows[s] for s in lay.stance], dtype=np.int64)
+        src = src.reshape(len(lay.stance), 2)
+        dst = np.array([lay.foot_forces(s).start for s in lay.stance], dtype=np.int64)
+        blocks = cache[key] = (src, dst)
+    return blocks

@@ -1,0 +1,66 @@
+"""Compiled (numba) kernels for the per-step hot path, with their NumPy reference forms.
+
+Every kernel has a NumPy reference form beside it (``*_numpy``) that the call site uses when
+the kernels are off; the tests compare the two to 1e-12 relative on recorded states (they
+are in fact bit-identical, see below).
+
+Switch: the environment variable ``ANCHORWBC_KERNELS`` = ``numba`` (default) or ``numpy``
+(the reference forms, e.g. to debug or compare), read once at import; :data:`ENABLED` says
+which is in force.  Without numba installed the NumPy forms are used.
+
+Why only element-wise kernels.  The closed loop amplifies rounding: perturbing the torques
+by 1e-15 relative per step moves the walk summary's largest torque jump by 3e-9 relative
+(measured), and the results must stay equal to 1e-9.  A kernel must therefore perform
+exactly the floating-point operations of the NumPy form in the same order.  Copies, sign
+changes, element-wise products and sums, comparisons, max/min and integer bookkeeping are
+exact in any order; reductions are not, and numba's ``np.dot`` (scipy's OpenBLAS 0.3.30,
+its own call path) differs from NumPy's (OpenBLAS 0.3.31) in the last bit on every product
+we tried.  So products stay in NumPy/LAPACK and the kernels take the element-wise work
+around them: writing QP blocks and checking KKT conditions.
+
+Compilation is cached (``cache=True``: the machine code is stored in ``__pycache__`` next
+to each kernel module and loaded by every later process, campaign workers included; see
+docs/performance.md for the first-run JIT cost and the cached-load time, measured by
+:func:`warmup`).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+MODE = os.environ.get("ANCHORWBC_KERNELS", "numba").strip().lower()
+if MODE not in ("numba", "numpy"):
+    raise ValueError(f"ANCHORWBC_KERNELS={MODE!r}: use 'numba' or 'numpy'")
+
+try:  # numba is a core dependency; the reference forms keep working without it
+    import numba as _numba  # noqa: F401
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+else:
+    HAVE_NUMBA = True
+
+#: True when the compiled kernels are used on the hot path.
+ENABLED = MODE == "numba" and HAVE_NUMBA
+
+
+def jit(fn):
+    """``numba.njit(cache=True)`` (the identity without numba)."""
+    if not HAVE_NUMBA:  # pragma: no cover
+        return fn
+    import numba  # noqa: PLC0415
+
+    return numba.njit(cache=True, nogil=True)(fn)
+
+
+def warmup() -> float:
+    """Compile (or load from the cache) every kernel by calling it once on small data;
+    returns the wall time [s].  In a fresh cache directory (``NUMBA_CACHE_DIR``) this is the
+    first-run JIT cost, otherwise the cached-load time."""
+    t0 = time.perf_counter()
+    if HAVE_NUMBA:
+        from anchorwbc.kernels import active_set, qp_rows  # noqa: PLC0415
+
+        qp_rows.warmup()
+        active_set.warmup()
+    return time.perf_counter() - t0

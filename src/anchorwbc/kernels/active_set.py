@@ -1,0 +1,130 @@
+"""Kernels of the verified active-set warm start (:mod:`anchorwbc.qp.active_set`).
+
+For a candidate (x, ν) of the working set W (indices ``index`` into the stack
+[bounds; rows] with their ``sign``: 0 for equality rows, ±1 for an active upper/lower
+inequality), :func:`kkt_verdict` checks the KKT conditions of the full QP
+
+    z = [I; C] x within [lower, upper] outside W        (primal feasibility)
+    sign_i ν_i ≥ 0 on W                                 (dual feasibility)
+    |z_W − b_W| small                                    (working rows hold)
+    |H x + g + A_Wᵀ ν| small                             (stationarity, given as ``stat``)
+
+with the tolerances of :class:`~anchorwbc.qp.active_set.ActiveSetWarmStart`, and otherwise
+returns the corrected inequality part of W (one primal-dual active-set step: entries with a
+wrong-sign multiplier leave, violated bounds and rows enter, sorted by index).  The products
+(z, stat) are computed by the caller in NumPy; the kernel does only comparisons, max/min
+and integer bookkeeping, hence is bit-identical to its NumPy form :func:`kkt_verdict_numpy`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anchorwbc.kernels import jit
+
+
+@jit
+def kkt_verdict(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
+                sign: np.ndarray, side: np.ndarray, nu: np.ndarray, b: np.ndarray,
+                stat: np.ndarray, y: np.ndarray, tol: float, residual_rtol: float,
+                dual_rtol: float, stationarity_rtol: float,
+                ) -> tuple[bool, np.ndarray, np.ndarray]:
+    """(accepted, active, side): ``accepted`` when the KKT conditions hold; otherwise the
+    corrected inequality entries (indices ascending) and their sides."""
+    size = z.shape[0]
+    finite = True  # a NaN anywhere rejects the candidate (as NaN comparisons do in NumPy)
+    for arr in (z, nu, b, stat, y):
+        for i in range(arr.shape[0]):
+            if arr[i] != arr[i]:
+                finite = False
+    in_ws = np.zeros(size, np.bool_)
+    for i in range(index.shape[0]):
+        in_ws[index[i]] = True
+    excess = -np.inf
+    for i in range(size):
+        if not in_ws[i]:
+            e = max(z[i] - upper[i], lower[i] - z[i])
+            if e > excess:
+                excess = e
+    nu_max = 0.0
+    worst = np.inf
+    for i in range(nu.shape[0]):
+        nu_max = max(nu_max, abs(nu[i]))
+        worst = min(worst, sign[i] * nu[i])
+    if nu.shape[0] == 0:
+        worst = 0.0
+    res, b_max = 0.0, 0.0
+    for i in range(index.shape[0]):
+        res = max(res, abs(z[index[i]] - b[i]))
+        b_max = max(b_max, abs(b[i]))
+    stat_max, y_max = 0.0, 0.0
+    for i in range(stat.shape[0]):
+        stat_max = max(stat_max, abs(stat[i]))
+        y_max = max(y_max, abs(y[i]))
+    dual_tol = -dual_rtol * (1.0 + nu_max)
+    if (finite and excess <= tol and worst >= dual_tol and res <= tol + residual_rtol * b_max
+            and stat_max <= stationarity_rtol * (1.0 + y_max)):
+        return True, np.zeros(0, np.int64), np.zeros(0)
+    # one primal-dual active-set step
+    neq = 0
+    for i in range(sign.shape[0]):
+        if sign[i] == 0.0:
+            neq += 1
+    n_act = index.shape[0] - neq
+    active = np.empty(n_act + size, np.int64)
+    sides = np.empty(n_act + size)
+    k = 0
+    for i in range(neq, index.shape[0]):
+        if not sign[i] * nu[i] < dual_tol:
+            active[k] = index[i]
+            sides[k] = side[i]
+            k += 1
+    for i in range(size):
+        if not in_ws[i] and z[i] - upper[i] > tol:
+            active[k] = i
+            sides[k] = 1.0
+            k += 1
+    for i in range(size):
+        if not in_ws[i] and lower[i] - z[i] > tol:
+            active[k] = i
+            sides[k] = -1.0
+            k += 1
+    order = np.argsort(active[:k], kind="mergesort")
+    return False, active[:k][order], sides[:k][order]
+
+
+def kkt_verdict_numpy(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
+                      sign: np.ndarray, side: np.ndarray, nu: np.ndarray, b: np.ndarray,
+                      stat: np.ndarray, y: np.ndarray, tol: float, residual_rtol: float,
+                      dual_rtol: float, stationarity_rtol: float,
+                      ) -> tuple[bool, np.ndarray, np.ndarray]:
+    """The NumPy reference form of :func:`kkt_verdict` (the warm start's original code)."""
+    excess = np.maximum(z - upper, lower - z)  # > 0 outside [lower, upper]
+    excess[index] = -np.inf  # working entries: checked by their residual below
+    worst_sign = float((sign * nu).min()) if nu.size else 0.0
+    nu_max = float(np.abs(nu).max()) if nu.size else 0.0
+    if (excess.max() <= tol
+            and worst_sign >= -dual_rtol * (1.0 + nu_max)
+            and float(np.abs(z[index] - b).max()) <= tol + residual_rtol
+            * float(np.abs(b).max())
+            and float(np.abs(stat).max()) <= stationarity_rtol * (
+                1.0 + float(np.abs(y).max()))):
+        return True, np.zeros(0, np.int64), np.zeros(0)
+    above, below = z - upper > tol, lower - z > tol
+    above[index] = False
+    below[index] = False
+    wrong = sign * nu < -dual_rtol * (1.0 + nu_max)
+    neq = index.shape[0] - int(np.count_nonzero(sign))
+    keep = ~wrong[neq:]
+    active = np.concatenate([index[neq:][keep], np.flatnonzero(above),
+                             np.flatnonzero(below)])
+    sides = np.concatenate([side[neq:][keep], np.ones(np.count_nonzero(above)),
+                            -np.ones(np.count_nonzero(below))])
+    order = np.argsort(active, kind="stable")
+    return False, active[order], sides[order]
+
+
+def warmup() -> None:
+    z = np.zeros(3)
+    kkt_verdict(z, z - 1.0, z + 1.0, np.array([0], np.int64), np.zeros(1), np.ones(1),
+                np.zeros(1), np.zeros(1), np.zeros(2), np.zeros(2), 1e-6, 1e-8, 1e-9, 1e-9)
