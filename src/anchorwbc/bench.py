@@ -19,6 +19,16 @@ the planner reference, and derive
 Everything is measured through the public API only (``controller.step`` and its
 ``timing``), so the figures follow whatever the controllers' hot path currently is.
 
+With ``--noise LEVEL`` (``estimator`` section of the tree, :func:`noise_layer`) the
+controller sees the state through the paper's Table I estimation noise of that level
+(:data:`anchorwbc.paper.NOISE_LEVELS`, index 0-5 as in the noise campaign's ``level``),
+like the noise campaign; the world and the planner see the true state.
+
+Also recorded (:func:`kernel_timing`): the first-run JIT cost of the numba kernels
+(:mod:`anchorwbc.kernels`, in a fresh cache directory) and their cached-load time, each in
+a fresh process; and (:func:`compiled_share`) the share of a step's time spent inside
+compiled calls, from a profiled replay.
+
 With ``peer="tsid"`` the standard controller's states (q, v and its reference) are
 recorded during its run and replayed, interleaved step by step in the same process,
 through a fresh standard controller and through the same QP formulated in TSID
@@ -39,17 +49,25 @@ import numpy as np
 from anchorwbc.config.tree import Layer, RunConfig
 from anchorwbc.config.types import NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference
+from anchorwbc.estimation import make_estimator
 from anchorwbc.experiments.store import collect_versions
+from anchorwbc.paper import NOISE_LEVELS
 from anchorwbc.scenarios.walk import WalkOptions, build_walk
 from anchorwbc.simulation import FallCriteria, fall_reason
 from anchorwbc.timing import percentile_header, percentile_row, percentiles
 
 PHASES = ("model_us", "assembly_us", "solve_us", "step_us")
-VERSION_PACKAGES = ("numpy", "scipy", "mujoco", "daqp", "proxsuite", "anchorwbc", "tsid",
-                    "libtsid", "pin", "eiquadprog")
+VERSION_PACKAGES = ("numpy", "scipy", "numba", "mujoco", "daqp", "proxsuite", "anchorwbc",
+                    "tsid", "libtsid", "pin", "eiquadprog", "placo")
 
 
 PEERS = ("tsid",)
+
+#: The targets of issue #15 (µs, fractions, factors), checked in the JSON's ``targets``.
+TARGETS = {"proposed_step_median_us": 120.0, "proposed_step_p99_us": 400.0,
+           "standard_step_median_us": 100.0, "glue_fraction": 1.0 / 3.0,
+           "compiled_share": 0.8, "realtime_factor_1khz": 5.0,
+           "noisy_over_clean_step_median": 2.0}
 
 
 @dataclass
@@ -109,12 +127,13 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
     walk = replace(config.for_controller(name), scenario=WalkOptions())
     options: BenchOptions = config.scenario
     world, controller, _plan, _lip, _gait, reference = build_walk(walk)
+    estimate = make_estimator(config.estimator) or (lambda s: s)
     dt_world = float(world.model.opt.timestep)
     substeps = max(1, int(round(controller.control_dt / dt_world)))
     dt_control = substeps * dt_world
     n_warm = int(round(options.warmup / dt_control))
     n_meas = int(round(options.seconds / dt_control))
-    state = world.state()
+    state = estimate(world.state())
     controller.reset(state.q, state.v, state.t)
     keys = (*PHASES, "world_step_us", "state_us", "reference_us", "loop_us")
     buf = {k: np.full(n_meas, np.nan) for k in keys}
@@ -128,7 +147,9 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
         ts = clock()
         ref = reference(state.t, state)
         t1 = clock()
-        out = controller.step(state.q, state.v, state.t, ref)
+        seen = estimate(state)  # (untimed; the identity without noise)
+        t1b = clock()
+        out = controller.step(seen.q, seen.v, seen.t, ref)
         t2 = clock()
         world.step(out.tau, substeps)
         t3 = clock()
@@ -139,11 +160,11 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
             buf["world_step_us"][k] = (t3 - t2) * 1e6 / substeps
             buf["state_us"][k] = (ts - t0) * 1e6
             buf["reference_us"][k] = (t1 - ts) * 1e6
-            buf["loop_us"][k] = (t3 - t0) * 1e6
+            buf["loop_us"][k] = (t3 - t0 - (t1b - t1)) * 1e6
             failures += int(out.fallback)
             k += 1
             if record:
-                states.append(RecordedState(state.q, state.v, state.t, ref))
+                states.append(RecordedState(seen.q, seen.v, seen.t, ref))
         if not out.ok:
             fell, reason = True, f"controller failure: {out.status}"
             break
@@ -159,6 +180,125 @@ def run_controller(name: str, config: RunConfig, record: bool = False,
         progress(f"{name}: {k} steps measured" + (f" (fell: {reason})" if fell else ""))
     return ControllerRun(name, samples, k * dt_control, float(np.sum(samples["loop_us"])) * 1e-6,
                          k, failures, fell, reason, states, warm)
+
+
+def noisy_tree(config: RunConfig, level: int, seed: int = 0) -> RunConfig:
+    """The tree with the controller seeing Table I's estimation noise of ``level`` (0-5,
+    :data:`~anchorwbc.paper.NOISE_LEVELS`, in mm, deg, mm/s there; SI here)."""
+    from anchorwbc.estimation import EstimatorConfig  # noqa: PLC0415
+
+    if not 0 <= level < len(NOISE_LEVELS):
+        raise ValueError(f"noise level {level}: choose 0-{len(NOISE_LEVELS) - 1} (Table I)")
+    sp, sr, sv = NOISE_LEVELS[level]
+    return replace(config, estimator=EstimatorConfig(
+        kind="noisy", sigma_p=sp * 1e-3, sigma_r=float(np.deg2rad(sr)), sigma_v=sv * 1e-3,
+        seed=seed))
+
+
+_KERNEL_PROBE = ("import json, time; t0 = time.perf_counter(); import anchorwbc.kernels as k; "
+                 "t1 = time.perf_counter(); w = k.warmup(); "
+                 "print(json.dumps({'import_s': t1 - t0, 'warmup_s': w, 'enabled': k.ENABLED}))")
+
+
+def kernel_timing() -> dict:
+    """First-run JIT cost and cached-load time of the numba kernels (:mod:`anchorwbc.kernels`),
+    each measured in a fresh Python process: ``jit_first_run_s`` compiles every kernel into
+    an empty cache directory, ``cached_load_s`` loads them from it (what every later process,
+    a campaign worker included, pays).  ``import_s``: importing the package with numba."""
+    import json  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="anchorwbc-numba-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for key in ("jit_first_run_s", "cached_load_s"):
+            try:
+                done = subprocess.run([sys.executable, "-c", _KERNEL_PROBE], env=env,
+                                      capture_output=True, text=True, timeout=600, check=True)
+                probe = json.loads(done.stdout.strip().splitlines()[-1])
+            except (subprocess.SubprocessError, ValueError, IndexError) as exc:
+                out[key] = None
+                out["error"] = str(exc)
+                continue
+            out[key] = probe["warmup_s"]
+            out.setdefault("import_s", probe["import_s"])
+            out["enabled"] = probe["enabled"]
+    return out
+
+
+def compiled_share(name: str, config: RunConfig, steps: int = 1000) -> dict:
+    """The share of the controller step's time spent inside compiled calls (MuJoCo, NumPy's
+    C functions with BLAS/LAPACK, numba kernels, DAQP), from a cProfile of ``steps`` closed-
+    loop steps after the warm-up (C-level functions' own time / total).  An estimate: the
+    profiler's per-call overhead falls mostly on the Python side, and a NumPy call's
+    dispatch counts as compiled."""
+    import cProfile  # noqa: PLC0415
+    import pstats  # noqa: PLC0415
+
+    walk = replace(config.for_controller(name), scenario=WalkOptions())
+    options: BenchOptions = config.scenario
+    world, controller, _plan, _lip, _gait, reference = build_walk(walk)
+    estimate = make_estimator(config.estimator) or (lambda s: s)
+    substeps = max(1, int(round(controller.control_dt / float(world.model.opt.timestep))))
+    n_warm = int(round(options.warmup / (substeps * float(world.model.opt.timestep))))
+    state = estimate(world.state())
+    controller.reset(state.q, state.v, state.t)
+    prof = cProfile.Profile()
+    for i in range(n_warm + steps):
+        state = world.state()
+        ref = reference(state.t, state)
+        seen = estimate(state)
+        if i >= n_warm:
+            prof.enable()
+        out = controller.step(seen.q, seen.v, seen.t, ref)
+        if i >= n_warm:
+            prof.disable()
+        world.step(out.tau, substeps)
+    stats = pstats.Stats(prof).stats  # {(file, line, name): (cc, nc, tottime, cumtime, …)}
+    total = compiled = 0.0
+    for (file, _line, func), (_cc, _nc, tottime, _ct, _callers) in stats.items():
+        if "_lsprof" in func or "disable" in func:
+            continue
+        total += tottime
+        if file == "~":
+            compiled += tottime
+    return {"share": compiled / total if total > 0 else float("nan"), "steps": steps,
+            "method": "cProfile: C-level functions' own time / controller step"}
+
+
+def check_targets(result: dict) -> dict:
+    """Each target of :data:`TARGETS` with the measured value and whether it is met."""
+    c = result["controllers"]
+    found: dict[str, float] = {}
+    for name in ("proposed", "standard"):
+        if name in c:
+            found[f"{name}_step_median_us"] = c[name]["step_us"]["median"]
+    if "proposed" in c:
+        found["proposed_step_p99_us"] = c["proposed"]["step_us"]["p99"]
+    for key in ("glue_fraction", "compiled_share", "realtime_factor_1khz"):
+        for name, entry in c.items():
+            value = entry.get(key)
+            if isinstance(value, dict):
+                value = value.get("share")
+            if value is not None:
+                found[f"{name}:{key}"] = value
+    for name, entry in result.get("noisy", {}).get("controllers", {}).items():
+        if name in c:
+            found[f"{name}:noisy_over_clean_step_median"] = (
+                entry["step_us"]["median"] / c[name]["step_us"]["median"])
+    out = {}
+    for key, value in found.items():
+        base = key.split(":")[-1]
+        target = TARGETS.get(base, TARGETS.get(key))
+        if target is None:
+            continue
+        at_least = base in ("compiled_share", "realtime_factor_1khz")
+        met = value >= target if at_least else value <= target
+        out[key] = {"value": value, "target": target, "at_least" if at_least else "at_most":
+                    True, "met": bool(met)}
+    return out
 
 
 def controller_summary(run: ControllerRun) -> dict:
@@ -223,7 +363,8 @@ def package_versions() -> dict[str, str | None]:
 
 
 def run_bench(config: RunConfig, peer: str | None = None,
-              progress: Callable[[str], None] | None = None) -> dict:
+              progress: Callable[[str], None] | None = None, noise: int | None = None,
+              profile: bool = True, kernels: bool = True) -> dict:
     """Run the benchmark of a resolved tree (:func:`bench_tree`); returns the JSON-ready
     result.
 
@@ -234,7 +375,13 @@ def run_bench(config: RunConfig, peer: str | None = None,
     ``peer`` entry only with ``peer="tsid"``, which replays the ``standard`` controller's
     states with its section of the tree).  Raises
     :class:`~anchorwbc.peers.PeerUnavailable` before running anything when the peer is
-    requested but not installed."""
+    requested but not installed.
+
+    ``noise``: also run every controller with Table I's estimation noise of that level
+    (:func:`noisy_tree`) into ``result["noisy"]``; ``profile``: each controller's
+    ``compiled_share`` (:func:`compiled_share`); ``kernels``: ``result["kernels"]``, the
+    JIT and cached-load times (:func:`kernel_timing`).  ``result["targets"]``: the issue's
+    targets, measured and checked (:func:`check_targets`)."""
     if peer not in (None, *PEERS):
         raise ValueError(f"unknown peer {peer!r}; peers: {', '.join(PEERS)}")
     peer_mod = None
@@ -251,6 +398,17 @@ def run_bench(config: RunConfig, peer: str | None = None,
         gc.collect()
         runs[name] = run_controller(name, config, record=record, progress=progress)
         result["controllers"][name] = controller_summary(runs[name])
+        if profile:
+            gc.collect()
+            result["controllers"][name]["compiled_share"] = compiled_share(name, config)
+    if noise is not None:
+        noisy = noisy_tree(config, noise)
+        result["noisy"] = {"level": noise, "sigmas_mm_deg_mm_s": list(NOISE_LEVELS[noise]),
+                           "controllers": {}}
+        for name in config.controller_names:
+            gc.collect()
+            run = run_controller(name, noisy, progress=progress)
+            result["noisy"]["controllers"][name] = controller_summary(run)
     if peer_mod is not None:
         standard = config if "standard" in runs else bench_tree(
             ("standard",), [Layer("bench tree", {k: v for k, v in config.to_dict().items()
@@ -258,8 +416,11 @@ def run_bench(config: RunConfig, peer: str | None = None,
         states = runs["standard"].states if "standard" in runs else run_controller(
             "standard", standard, record=True, progress=progress).states
         gc.collect()
-        result["peer"] = {"tsid": peer_mod.compare(states, standard.controllers["standard"],
-                                                   progress=progress)}
+        result["peer"] = {peer: peer_mod.compare(states, standard.controllers["standard"],
+                                                 progress=progress)}
+    if kernels:
+        result["kernels"] = kernel_timing()
+    result["targets"] = check_targets(result)
     return result
 
 
@@ -267,9 +428,32 @@ def _warm_start_line(counts: dict[str, int]) -> list[str]:
     total = sum(counts.values())
     if not total:
         return []
+    solves = total - counts.get("skipped", 0)  # skipped ones are among the cold solves
     return [f"  QP solves: {counts.get('warm_hits', 0)} from the previous active set, "
             f"{counts.get('corrected', 0)} after corrections, {counts.get('cold_solves', 0)} "
-            f"cold ({100.0 * counts.get('cold_solves', 0) / total:.1f} %)"]
+            f"cold ({100.0 * counts.get('cold_solves', 0) / solves:.1f} %; "
+            f"{counts.get('skipped', 0)} without a warm attempt)"]
+
+
+def _controller_lines(name: str, c: dict) -> list[str]:
+    share = c.get("compiled_share")
+    return ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"
+            + (f", FELL: {c['fall_reason']}" if c["fell"] else "") + ")", percentile_header(),
+            percentile_row("model terms", c["model_us"]),
+            percentile_row("QP assembly/update", c["assembly_us"]),
+            percentile_row("QP solve", c["solve_us"]),
+            percentile_row("whole control step", c["step_us"]),
+            percentile_row("world step (1 ms)", c["world_step_us"]),
+            percentile_row("state read-out", c["state_us"]),
+            percentile_row("planner reference", c["reference_us"]),
+            percentile_row("whole loop", c["loop_us"]),
+            percentile_row("Python glue", c["glue_us"]),
+            f"  glue = step - model - solve: {c['glue_us']['median']:.1f} µs median, "
+            f"{100.0 * c['glue_fraction']:.0f} % of the step median",
+            *([f"  compiled share (cProfile estimate): {100.0 * share['share']:.0f} %"]
+              if share else []),
+            f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}",
+            *_warm_start_line(c.get("warm_start", {}))]
 
 
 def format_report(result: dict) -> str:
@@ -290,23 +474,33 @@ def format_report(result: dict) -> str:
              f"run: walking plan of the tree, control {'/'.join(f'{r:g}' for r in rates)} Hz, "
              f"world {cfg['world']['rate']:g} Hz, {cfg['scenario']['warmup']:g} s warm-up "
              f"discarded, {cfg['scenario']['seconds']:g} s measured per controller"]
-    header = percentile_header()
     for name, c in result["controllers"].items():
-        lines += ["", f"{name} ({c['steps']} steps, {c['qp_failures']} QP failures"
-                  + (f", FELL: {c['fall_reason']}" if c["fell"] else "") + ")", header,
-                  percentile_row("model terms", c["model_us"]),
-                  percentile_row("QP assembly/update", c["assembly_us"]),
-                  percentile_row("QP solve", c["solve_us"]),
-                  percentile_row("whole control step", c["step_us"]),
-                  percentile_row("world step (1 ms)", c["world_step_us"]),
-                  percentile_row("state read-out", c["state_us"]),
-                  percentile_row("planner reference", c["reference_us"]),
-                  percentile_row("whole loop", c["loop_us"]),
-                  percentile_row("Python glue", c["glue_us"]),
-                  f"  glue = step - model - solve: {c['glue_us']['median']:.1f} µs median, "
-                  f"{100.0 * c['glue_fraction']:.0f} % of the step median",
-                  f"  closed-loop real-time factor at 1 kHz: {c['realtime_factor_1khz']:.2f}",
-                  *_warm_start_line(c.get("warm_start", {}))]
+        lines += _controller_lines(name, c)
+    noisy = result.get("noisy")
+    if noisy is not None:
+        sp, sr, sv = noisy["sigmas_mm_deg_mm_s"]
+        lines += ["", f"--- with Table I estimation noise, level {noisy['level']} "
+                      f"(sigma_p {sp:g} mm, sigma_r {sr:g} deg, sigma_v {sv:g} mm/s) ---"]
+        for name, c in noisy["controllers"].items():
+            clean = result["controllers"].get(name)
+            lines += _controller_lines(f"{name}, noisy", c)
+            if clean is not None:
+                lines.append(f"  step median noisy / clean: "
+                             f"{c['step_us']['median'] / clean['step_us']['median']:.2f}")
+    kern = result.get("kernels")
+    if kern is not None:
+        first, cached = kern.get("jit_first_run_s"), kern.get("cached_load_s")
+        lines += ["", "numba kernels: " + ("on" if kern.get("enabled") else "off (NumPy forms)")
+                  + (f"; first-run JIT {first:.2f} s, cached load {cached:.3f} s"
+                     if first is not None and cached is not None else "")
+                  + (f", import {kern['import_s']:.2f} s" if "import_s" in kern else "")]
+    targets = result.get("targets")
+    if targets:
+        lines += ["", "targets (issue #15):"]
+        for key, t in targets.items():
+            rel = ">=" if t.get("at_least") else "<="
+            lines.append(f"  {key:40s} {t['value']:10.3f}  {rel} {t['target']:.3g}: "
+                         + ("met" if t["met"] else "NOT met"))
     peer = result.get("peer", {}).get("tsid")
     if peer is not None:
         from anchorwbc.peers.tsid_peer import format_comparison  # noqa: PLC0415

@@ -73,9 +73,16 @@ def _add_bench_parser(sub: argparse._SubParsersAction) -> None:
     bench = sub.add_parser("bench", help="time the controllers' hot path closed loop at 1 kHz "
                                          "(optionally against TSID); see docs/performance.md")
     bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    bench.add_argument("--peer", choices=["tsid"], default=None,
+    bench.add_argument("--peer", choices=["tsid", "placo"], default=None,
                        help="replay the standard controller's states through the same QP in "
-                            "TSID (needs pip install -e .[peers])")
+                            "TSID (needs pip install -e .[peers]) or PlaCo (see "
+                            "docs/performance.md)")
+    bench.add_argument("--noise", type=int, metavar="LEVEL", default=None,
+                       help="also run each controller under Table I's estimation noise of "
+                            "this level (0-5, anchorwbc.paper.NOISE_LEVELS, as the noise "
+                            "campaign's level) and report noisy / clean")
+    bench.add_argument("--no-profile", action="store_true",
+                       help="skip the profiled run for the compiled share")
     bench.add_argument("--seconds", type=float,
                        help="measured simulated time per controller [s] "
                             f"({default_of(BenchOptions, 'seconds'):g} = 6000 steps)")

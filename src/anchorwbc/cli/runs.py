@@ -124,7 +124,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         result = run_bench(tree, peer=args.peer,
-                           progress=lambda msg: print(f"  {msg}", file=sys.stderr))
+                           progress=lambda msg: print(f"  {msg}", file=sys.stderr),
+                           noise=args.noise, profile=not args.no_profile)
     except PeerUnavailable as exc:
         print(f"anchorwbc: error: {exc}", file=sys.stderr)
         return 2
