@@ -107,3 +107,67 @@ def test_controller_step_kernels_equal_numpy(recorded, name, monkeypatch):
 
 def test_warmup_compiles_every_kernel():
     assert kernels.warmup() >= 0.0
+
+
+def test_blas_products_equal_numpy():
+    """The kernels' BLAS/LAPACK calls give NumPy's and SciPy's bits for the warm start's
+    operand layouts (:mod:`anchorwbc.kernels.blas`)."""
+    from scipy.linalg import lapack
+
+    from anchorwbc.kernels import blas
+
+    if not blas.AVAILABLE:
+        pytest.skip("NumPy's bundled OpenBLAS not found")
+    rng = np.random.default_rng(0)
+    for r, n, k in ((13, 63, 40), (6, 51, 30), (2, 5, 3)):
+        rows, dinv = rng.standard_normal((r, n)), rng.uniform(0.1, 2.0, n)
+        g, a = rng.standard_normal(n), rng.standard_normal((k, n))
+        rd = rows * dinv
+        cap = rd.dot(rows.T)
+        assert np.array_equal(blas.mm(rd, False, rows, True), cap)
+        cap.flat[:: r + 1] += 1.0
+        lk, _ = lapack.dpotrf(cap, lower=1)
+        lf, info = blas.cholesky_lower_f(cap)
+        assert info == 0 and np.array_equal(np.tril(lf.T), np.tril(lk))
+        q = lapack.dtrtrs(lk, rd, lower=1)[0]
+        qt, _ = blas.trsm_lower_f(lf, rd)
+        assert np.array_equal(qt.T, q) and np.array_equal(blas.mtv(qt, g), q.dot(g))
+        qa = q.dot(a.T)
+        assert np.array_equal(blas.mm(qt, True, a, True), qa)
+        assert np.array_equal(blas.gram_t(qa), qa.T.dot(qa))
+        s = a.dot(a.T) + np.eye(k)
+        rhs = rng.standard_normal(k)
+        assert np.array_equal(blas.posv_lower(s, rhs)[0], lapack.dposv(s, rhs, lower=1)[1])
+        assert np.array_equal(blas.mv(a, g), a.dot(g))
+        assert np.array_equal(blas.mtv(a, rhs), a.T.dot(rhs))
+
+
+def test_warm_start_compiled_equals_numpy(monkeypatch):
+    """The compiled warm path and the NumPy one answer a sequence of nearby QPs alike."""
+    from anchorwbc.qp.active_set import ActiveSetWarmStart
+    from anchorwbc.qp.solver import DaqpSolver, QPProblem
+
+    n, m_eq, m_in, r = 14, 3, 12, 4
+    results = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        rng = np.random.default_rng(11)
+        equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
+        p = QPProblem.allocate(n, equality, num_cost_rows=r)
+        p.h_diag[:] = rng.uniform(0.5, 2.0, n)
+        p.C[:] = rng.standard_normal((m_eq + m_in, n))
+        x0 = rng.standard_normal(n)
+        solver, out = ActiveSetWarmStart(DaqpSolver()), []
+        rows0, g0 = rng.standard_normal((r, n)), rng.standard_normal(n)
+        for _ in range(40):  # nearby problems, like consecutive control steps
+            p.h_rows = rows0 + 0.02 * rng.standard_normal((r, n))
+            p.g[:] = g0 + 0.02 * rng.standard_normal(n)
+            c0 = p.C @ x0
+            p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
+            p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + 0.1
+            p.lb[:] = x0 - 0.5
+            out.append(solver.solve(p).x.copy())
+        results[mode] = (out, solver.warm_hits, solver.corrected, solver.cold_solves)
+    assert results[True][1:] == results[False][1:] and results[True][1] > 10
+    for a, b in zip(results[True][0], results[False][0], strict=True):
+        assert _close(a, b)

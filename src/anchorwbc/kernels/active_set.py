@@ -1,5 +1,15 @@
 """Kernels of the verified active-set warm start (:mod:`anchorwbc.qp.active_set`).
 
+:func:`woodbury` and :func:`candidate` are its range-space solve for the structured
+Hessian H = D + RᵀR of the whole-body QP (the cost of eq. 15/16 and the tasks): with
+Q = L_K⁻¹ R D⁻¹ and L_K the Cholesky factor of K = I + R D⁻¹ Rᵀ (Woodbury),
+H⁻¹ = D⁻¹ − QᵀQ; for the working set W (rows A_W, limits b_W) the Schur system
+S ν = −b_W − A_W H⁻¹ g with S = A_W H⁻¹ A_Wᵀ gives ν, then y = g + A_Wᵀν and
+x = −H⁻¹ y, then the KKT verdict below.  Their products go through NumPy's own BLAS and
+SciPy's own LAPACK with NumPy's call conventions (:mod:`anchorwbc.kernels.blas`), so they
+are bit-identical to the NumPy form in :class:`anchorwbc.qp.active_set.ActiveSetWarmStart`
+(``_InverseHessian`` and ``_warm``).
+
 For a candidate (x, ν) of the working set W (indices ``index`` into the stack
 [bounds; rows] with their ``sign``: 0 for equality rows, ±1 for an active upper/lower
 inequality), :func:`kkt_verdict` checks the KKT conditions of the full QP
@@ -20,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from anchorwbc.kernels import jit
+from anchorwbc.kernels import blas, jit
 
 
 @jit
@@ -124,7 +134,68 @@ def kkt_verdict_numpy(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index
     return False, active[order], sides[order]
 
 
+@jit
+def woodbury(h_rows: np.ndarray, h_diag: np.ndarray, g: np.ndarray,
+             ) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
+    """(ok, D⁻¹, Qᵀ (n, r), Q g) of H = diag(h_diag) + h_rowsᵀ h_rows; ok is False when K is
+    not positive definite."""
+    dinv = 1.0 / h_diag
+    rd = h_rows * dinv  # R D⁻¹ (r, n)
+    cap = blas.mm(rd, False, h_rows, True)
+    for i in range(cap.shape[0]):
+        cap[i, i] += 1.0  # K = I + R D⁻¹ Rᵀ
+    lf, info = blas.cholesky_lower_f(cap)
+    if info != 0:
+        return False, dinv, rd, g
+    qt, _ = blas.trsm_lower_f(lf, rd)  # Q = L_K⁻¹ R D⁻¹, stored as Qᵀ
+    return True, dinv, qt, blas.mtv(qt, g)
+
+
+@jit
+def candidate(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+              index: np.ndarray, limit: np.ndarray, sign: np.ndarray, side: np.ndarray,
+              g: np.ndarray, dinv: np.ndarray, qt: np.ndarray, qg: np.ndarray,
+              h_rows: np.ndarray, h_diag: np.ndarray, tol: float, residual_rtol: float,
+              dual_rtol: float, stationarity_rtol: float,
+              ) -> tuple[int, np.ndarray, bool, np.ndarray, np.ndarray]:
+    """The working set's candidate and its verdict: (status, x, accepted, active, side);
+    status 0: solved, 1: S not positive definite, 2: a limit of W is infinite (nothing
+    solved)."""
+    k, n = index.shape[0], stack.shape[1]
+    b = np.empty(k)
+    for i in range(k):
+        b[i] = flat[limit[i]]
+        if not np.isfinite(b[i]):
+            return 2, np.zeros(0), False, np.zeros(0, np.int64), np.zeros(0)
+    a = np.empty((k, n))
+    for i in range(k):
+        a[i] = stack[index[i]]
+    ad = a * dinv
+    qa = blas.mm(qt, True, a, True)  # Q Aᵀ (r, k)
+    s = blas.mm(ad, False, a, True) - blas.gram_t(qa)  # A H⁻¹ Aᵀ
+    ahg = blas.mv(ad, g) - blas.mtv(qa, qg)  # A H⁻¹ g
+    nu, info = blas.posv_lower(s, -b - ahg)
+    if info != 0:
+        return 1, np.zeros(0), False, np.zeros(0, np.int64), np.zeros(0)
+    y = g + blas.mtv(a, nu)
+    x = blas.mv(qt, blas.mtv(qt, y)) - dinv * y  # −H⁻¹ y
+    z = blas.mv(stack, x)
+    stat = h_diag * x + blas.mtv(h_rows, blas.mv(h_rows, x)) + y
+    ok, active, sides = kkt_verdict(z, lower, upper, index, sign, side, nu, b, stat, y, tol,
+                                    residual_rtol, dual_rtol, stationarity_rtol)
+    return 0, x, ok, active, sides
+
+
 def warmup() -> None:
     z = np.zeros(3)
     kkt_verdict(z, z - 1.0, z + 1.0, np.array([0], np.int64), np.zeros(1), np.ones(1),
                 np.zeros(1), np.zeros(1), np.zeros(2), np.zeros(2), 1e-6, 1e-8, 1e-9, 1e-9)
+    if blas.AVAILABLE:
+        rng = np.random.default_rng(0)
+        rows, diag, g = rng.standard_normal((2, 4)), np.ones(4), np.ones(4)
+        ok, dinv, qt, qg = woodbury(rows, diag, g)
+        stack = np.vstack([np.eye(4), rng.standard_normal((3, 4))])
+        flat = np.concatenate([np.full(7, -1.0), np.full(7, 1.0)])
+        index = np.array([4, 5], np.int64)
+        candidate(stack, flat, flat[:7], flat[7:], index, index, np.zeros(2), np.ones(2), g,
+                  dinv, qt, qg, rows, diag, 1e-6, 1e-8, 1e-9, 1e-9)

@@ -48,6 +48,7 @@ from scipy.linalg import lapack
 
 from anchorwbc import kernels
 from anchorwbc.kernels import active_set as _kkt
+from anchorwbc.kernels import blas as _blas
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
 
 _dpotrf, _dposv, _dtrtrs = lapack.dpotrf, lapack.dposv, lapack.dtrtrs
@@ -185,6 +186,8 @@ class ActiveSetWarmStart:
 
     # -- warm path ------------------------------------------------------------------------
     def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        if kernels.ENABLED and _kernel_fits(p, ws):
+            return self._warm_compiled(p, ws)
         hinv = _InverseHessian(p)
         if not hinv.ok:
             return None
@@ -214,6 +217,47 @@ class ActiveSetWarmStart:
                 return x
             if verdict.same_as(ws):
                 return None  # not accurate enough on this set: solve cold
+            ws = verdict
+        return None
+
+    def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        """:meth:`_warm` for the structured Hessian by the kernels
+        :func:`~anchorwbc.kernels.active_set.woodbury` and
+        :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical)."""
+        ok, dinv, qt, qg = _kkt.woodbury(p.h_rows, p.h_diag, p.g)
+        if not ok:
+            return None
+        stack, limits = p.stacked()
+        flat = limits.reshape(-1)
+        lower, upper = limits
+        size = stack.shape[0]
+        tols = (self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol)
+        for k in range(self.max_corrections + 1):
+            for _ in range(2):
+                status, x, accepted, active, side = _kkt.candidate(
+                    stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side, p.g,
+                    dinv, qt, qg, p.h_rows, p.h_diag, *tols)
+                if status != 2:
+                    break
+                # a bound that was active has become infinite
+                ws = ws.without(~np.isfinite(flat[ws.limit]), size)
+            if status != 0:
+                return None
+            if accepted:
+                self._sets[id(p)] = ws
+                if k == 0:
+                    self.warm_hits += 1
+                else:
+                    self.corrected += 1
+                return x
+            if not np.all(np.isfinite(x)):
+                verdict = _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0),
+                                      size)
+            else:
+                neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
+                verdict = _WorkingSet(ws.index[:neq], active, side, size)
+            if verdict.same_as(ws):
+                return None
             ws = verdict
         return None
 
@@ -263,6 +307,16 @@ class ActiveSetWarmStart:
                             np.where(np.isfinite(lower) & (z - lower <= tol), -1.0, 0.0))
         active = np.flatnonzero(free & (side != 0.0))
         return _WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
+
+
+def _kernel_fits(p: QPProblem, ws: _WorkingSet) -> bool:
+    """Whether the compiled warm path applies: structured H with D ≻ 0 and C-ordered data,
+    and every dimension > 1 (NumPy's products take other BLAS paths for a row or a column;
+    the working set always keeps its equality rows, so its size stays ≥ their count)."""
+    rows = p.h_rows
+    return (_blas.AVAILABLE and p.structured and rows.ndim == 2 and rows.shape[0] > 1
+            and p.n > 1 and rows.flags.c_contiguous and p.G is not None
+            and int(np.count_nonzero(ws.sign == 0.0)) > 1 and bool(p.h_diag.min() > 0.0))
 
 
 def _us(t0: float) -> float:
