@@ -32,11 +32,12 @@ Noisy states.  Under the paper's Table I estimation noise the QP changes so much
 step to the next (a fresh velocity error each step moves the interface terms of (8) by
 ≈ 100 N) that the previous working set is almost never right: the warm attempt, its
 corrections and then the cold solve all ran, and the solve median went from 0.1 to 0.6 ms.
-So after ``skip_after`` consecutive failed warm attempts on a problem, the warm attempt is
-skipped (straight to the cold solver) except on every ``probe_every``-th step, which tries
-it again; one success restores it.  A skipped attempt only changes the answer where it
-would have succeeded, so clean runs (which never fail ``skip_after`` times in a row) are
-unchanged bit for bit.
+So after ``skip_after`` (16) consecutive failed warm attempts on a problem, the warm attempt
+is skipped (straight to the cold solver) except on every ``probe_every``-th step, which
+tries it again; one success restores it.  A skipped attempt only changes the answer where it
+would have succeeded.  Clean runs never get there: the longest run of failed attempts in the
+stand and walk runs of every controller (default and ``fast`` gaits) is 5, so they are
+unchanged bit for bit (with ``skip_after=3`` the standard walk's torques moved by 5e-10).
 """
 
 from __future__ import annotations
@@ -135,7 +136,7 @@ class ActiveSetWarmStart:
 
     def __init__(self, inner: QPSolver, enabled: bool = True, max_corrections: int = 2,
                  tol: float = 1e-6, residual_rtol: float = 1e-8, dual_rtol: float = 1e-9,
-                 stationarity_rtol: float = 1e-9, skip_after: int = 3,
+                 stationarity_rtol: float = 1e-9, skip_after: int = 16,
                  probe_every: int = 8) -> None:
         self.inner = inner
         self.name = f"{inner.name}+active-set" if enabled else inner.name
