@@ -99,10 +99,13 @@ def test_controller_step_kernels_equal_numpy(recorded, name, monkeypatch):
         for q, v, t, ref, _x2 in recorded[::3]:
             out = ctrl.step(q, v, t, ref)
             qp = ctrl.qp_for(ref.stance)
-            rows.append((out.tau.copy(), out.qdd.copy(), qp.problem.C.copy()))
+            p = qp.problem
+            rows.append((out.tau.copy(), out.qdd.copy(), p.C.copy(), p.g.copy(),
+                         p.h_rows.copy(), p.limits.copy()))
         outs[mode] = rows
-    for (ta, qa, ca), (tb, qb, cb) in zip(outs[True], outs[False], strict=True):
-        assert _close(ta, tb) and _close(qa, qb) and _close(ca, cb)
+    for a, b in zip(outs[True], outs[False], strict=True):
+        for x, y in zip(a, b, strict=True):
+            assert _close(x, y)
 
 
 def test_warmup_compiles_every_kernel():
@@ -171,3 +174,31 @@ def test_warm_start_compiled_equals_numpy(monkeypatch):
     assert results[True][1:] == results[False][1:] and results[True][1] > 10
     for a, b in zip(results[True][0], results[False][0], strict=True):
         assert _close(a, b)
+
+
+@pytest.mark.parametrize("points", [4, 8])
+def test_contact_moment_rows_equal_skew_row(points):
+    from anchorwbc.kernels import tasks
+    from anchorwbc.model import skew_row
+
+    rng = np.random.default_rng(points)
+    offsets = rng.standard_normal((2 * points, 3))
+    foot_pos, com = rng.standard_normal((2, 3)), rng.standard_normal(3)
+    rows = np.array([[points, 2 * points], [0, points]])  # stance order: right, left
+    arms = np.concatenate([offsets[points:] + (foot_pos[0] - com),
+                           offsets[:points] + (foot_pos[1] - com)])
+    assert _close(tasks.contact_moment_rows(offsets, rows, foot_pos, com), skew_row(arms))
+
+
+def test_task_accelerations_equal_numpy():
+    from scipy.spatial.transform import Rotation
+
+    from anchorwbc.kernels import tasks
+    from anchorwbc.qp.tasks.orientation import rotation_error
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        r_des, r = (Rotation.random(random_state=rng).as_matrix() for _ in range(2))
+        w, jd = rng.standard_normal(3), rng.standard_normal(3)
+        ref = 100.0 * rotation_error(r_des, r) - (20.0 * w + jd)
+        assert _close(tasks.orientation_acceleration(r_des, r, w, jd, 100.0, 20.0), ref)

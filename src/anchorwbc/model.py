@@ -196,6 +196,9 @@ class NominalModel:
                                 self.feet[s].rot) for s in SIDES]
         self._offsets = np.zeros((4 * nf, 3))
         self.corner_offsets = {s: self._offsets[4 * k:4 * k + 4] for k, s in enumerate(SIDES)}
+        # the stack and each foot's rows in it (for the kernels of anchorwbc.kernels)
+        self.corner_offsets_stack = self._offsets
+        self.corner_rows = {s: (4 * k, 4 * k + 4) for k, s in enumerate(SIDES)}
         self._corner_map = np.zeros((12 * nf, 6 * nf))
         idx, src, sign = [], [], []
         for k in range(nf):

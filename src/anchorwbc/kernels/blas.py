@@ -4,9 +4,10 @@ A kernel that multiplies must give the bits NumPy gives (see :mod:`anchorwbc.ker
 numba's ``np.dot`` goes through SciPy's OpenBLAS (another version) and its own call
 conventions, and differs in the last bit.  This module binds, by symbol name (so that the
 kernels can be cached), the very routines ``ndarray.dot`` calls (the ``cblas_*`` of the
-OpenBLAS bundled with NumPy) and those ``scipy.linalg.lapack`` calls (SciPy's ``dpotrf``,
-``dtrtrs``, ``dposv``), and writes each product the way NumPy's ``cblas_matrixproduct``
-does for the operand layouts of the warm start (C order, or the transpose of a C array):
+OpenBLAS bundled with NumPy), those ``scipy.linalg.lapack`` calls (SciPy's ``dpotrf``,
+``dtrtrs``, ``dposv``) and MuJoCo's ``mju_mat2Quat`` and ``mju_quat2Vel``, and writes each
+product the way NumPy's ``cblas_matrixproduct`` does for the operand layouts of the warm
+start (C order, or the transpose of a C array):
 
 * matrix · vector: ``cblas_dgemv(RowMajor, NoTrans, m, n, A, lda=n)`` for C-contiguous A,
   ``cblas_dgemv(ColMajor, NoTrans, m, n, A, lda=m)`` for F-contiguous A (a transposed view);
@@ -31,6 +32,7 @@ from anchorwbc.kernels import HAVE_NUMBA, jit
 
 _CBLAS = ("dgemv", "dgemm", "dsyrk", "ddot")
 _LAPACK = ("dpotrf", "dtrtrs", "dposv")
+_MUJOCO = ("mju_mat2Quat", "mju_quat2Vel")
 
 
 def _register() -> bool:
@@ -60,6 +62,15 @@ def _register() -> bool:
     for name in _LAPACK:
         capsule = cython_lapack.__pyx_capi__[name]
         llvm.add_symbol(f"anchorwbc_{name}", get_pointer(capsule, get_name(capsule)))
+    # MuJoCo's own rotation utilities (the tasks' rotation errors), from the loaded library
+    import mujoco  # noqa: PLC0415
+
+    libs = glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*"))
+    if len(libs) != 1:
+        return False
+    mj = ctypes.CDLL(libs[0])
+    for name in _MUJOCO:
+        llvm.add_symbol(f"anchorwbc_{name}", ctypes.cast(getattr(mj, name), ctypes.c_void_p).value)
     return True
 
 
@@ -82,6 +93,9 @@ if HAVE_NUMBA:
         _p, _p, _p, _p, _p, _p, _p, _p, _p, _p))
     _dposv = types.ExternalFunction("anchorwbc_dposv", types.void(
         _p, _p, _p, _p, _p, _p, _p, _p))
+    # MuJoCo: mju_mat2Quat(quat[4], mat[9]), mju_quat2Vel(res[3], quat[4], dt)
+    _mat2quat = types.ExternalFunction("anchorwbc_mju_mat2Quat", types.void(_p, _p))
+    _quat2vel = types.ExternalFunction("anchorwbc_mju_quat2Vel", types.void(_p, _p, _f64))
 
 ROW, COL = np.int32(101), np.int32(102)
 NOTRANS, TRANS = np.int32(111), np.int32(112)
@@ -177,3 +191,15 @@ def posv_lower(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     _dposv(uplo.ctypes.data, dims.ctypes.data, dims[1:].ctypes.data, f.ctypes.data,
            dims.ctypes.data, x.ctypes.data, dims.ctypes.data, info.ctypes.data)
     return x, int(info[0])
+
+
+@jit
+def rotation_error(r_des: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """:func:`anchorwbc.qp.tasks.orientation.rotation_error` (C-contiguous 3 × 3 inputs):
+    the rotation vector of R_des Rᵀ by MuJoCo's ``mju_mat2Quat`` and ``mju_quat2Vel``."""
+    m = mm(r_des, False, r, True)
+    quat = np.empty(4)
+    out = np.empty(3)
+    _mat2quat(quat.ctypes.data, m.ctypes.data)
+    _quat2vel(out.ctypes.data, quat.ctypes.data, 1.0)
+    return out

@@ -12,7 +12,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.config.types import NonNegative
+from anchorwbc.kernels import tasks as _tasks
 from anchorwbc.model import skew_row
 from anchorwbc.qp.context import QPContext
 
@@ -28,6 +30,23 @@ class AngularMomentumTask:
         if not lay.stance:
             return None
         com = model.com
+        if kernels.ENABLED and _tasks.AVAILABLE:
+            offsets, rows = _arm_blocks(model, lay)
+            foot_pos = np.array([model.feet[side].pos for side in lay.stance])
+            return (lay.f, _tasks.contact_moment_rows(offsets, rows, foot_pos, com),
+                    -self.gain * model.angular_momentum)
         arms = np.concatenate([ctx.corner_offsets(side) + (model.feet[side].pos - com)
                                for side in lay.stance])
         return lay.f, skew_row(arms), -self.gain * model.angular_momentum
+
+
+def _arm_blocks(model, lay) -> tuple[np.ndarray, np.ndarray]:
+    """(the model's stacked contact-point offsets, each stance foot's rows in it (k, 2)) for
+    :func:`anchorwbc.kernels.tasks.contact_moment_rows`; cached on the model per stance."""
+    cache = model.__dict__.setdefault("_arm_blocks", {})
+    blocks = cache.get(lay.stance)
+    if blocks is None:
+        base = model.corner_offsets_stack
+        rows = np.array([model.corner_rows[side] for side in lay.stance], dtype=np.int64)
+        blocks = cache[lay.stance] = (base, rows.reshape(len(lay.stance), 2))
+    return blocks

@@ -8,7 +8,9 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.config.types import NonNegative
+from anchorwbc.kernels import tasks as _tasks
 from anchorwbc.qp.context import QPContext
 
 
@@ -36,6 +38,10 @@ class TorsoOrientationTask:
 
     def residual(self, ctx: QPContext) -> tuple[slice, np.ndarray, np.ndarray] | None:
         torso = ctx.model.torso
+        if kernels.ENABLED and _tasks.fits(ctx.ref.torso_rot, torso.rot):
+            acc = _tasks.orientation_acceleration(ctx.ref.torso_rot, torso.rot, torso.vel[3:6],
+                                                  torso.jdot_v[3:6], self.kp, self.kd)
+            return ctx.layout.qdd, torso.jac[3:6], acc
         err = rotation_error(ctx.ref.torso_rot, torso.rot, self._err, self._quat)
         acc = self.kp * err - (self.kd * torso.vel[3:6] + torso.jdot_v[3:6])
         return ctx.layout.qdd, torso.jac[3:6], acc

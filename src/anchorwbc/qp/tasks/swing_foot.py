@@ -12,7 +12,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.config.types import NonNegative
+from anchorwbc.kernels import tasks as _tasks
 from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.tasks.orientation import rotation_error
 
@@ -44,6 +46,11 @@ class SwingFootTask:
 
     def _acceleration(self, target, foot) -> np.ndarray:
         """Desired J v̇ = ẍ_des − J̇ v (6,) of one foot [m/s², rad/s²]."""
+        if kernels.ENABLED and _tasks.fits(target.rot, foot.rot):
+            return _tasks.swing_acceleration(
+                target.pos, target.vel, target.acc, target.rot, target.ang_vel, target.ang_acc,
+                foot.pos, foot.rot, foot.vel, foot.jdot_v, self.kp, self.kd, self.kp_rot,
+                self.kd_rot)
         b = np.empty(6)
         vel = foot.vel
         b[0:3] = self.kp * (target.pos - foot.pos) + self.kd * (target.vel - vel[0:3])
