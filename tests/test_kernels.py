@@ -19,8 +19,14 @@ RTOL = 1e-12
 
 
 def _close(a: np.ndarray, b: np.ndarray) -> bool:
-    scale = max(1.0, float(np.abs(b).max())) if b.size else 1.0
-    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= RTOL * scale))
+    """a = b to RTOL relative to max(1, ‖b‖∞) over the finite entries; infinite ones equal."""
+    if a.shape != b.shape:
+        return False
+    finite = np.isfinite(b)
+    if not np.array_equal(a[~finite], b[~finite]):
+        return False
+    scale = max(1.0, float(np.abs(b[finite]).max())) if finite.any() else 1.0
+    return bool(np.all(np.abs(a[finite] - b[finite]) <= RTOL * scale))
 
 
 @pytest.mark.parametrize("points", [4, 8])
@@ -112,37 +118,25 @@ def test_warmup_compiles_every_kernel():
     assert kernels.warmup() >= 0.0
 
 
-def test_blas_products_equal_numpy():
-    """The kernels' BLAS/LAPACK calls give NumPy's and SciPy's bits for the warm start's
-    operand layouts (:mod:`anchorwbc.kernels.blas`)."""
-    from scipy.linalg import lapack
-
+def test_woodbury_equals_numpy():
+    """The compiled Woodbury factor (NumPy's BLAS and SciPy's LAPACK called from the kernel,
+    :mod:`anchorwbc.kernels.blas`) against the NumPy form's factor."""
     from anchorwbc.kernels import blas
+    from anchorwbc.qp.active_set import _InverseHessian
+    from anchorwbc.qp.solver import QPProblem
 
     if not blas.AVAILABLE:
         pytest.skip("NumPy's bundled OpenBLAS not found")
     rng = np.random.default_rng(0)
-    for r, n, k in ((13, 63, 40), (6, 51, 30), (2, 5, 3)):
-        rows, dinv = rng.standard_normal((r, n)), rng.uniform(0.1, 2.0, n)
-        g, a = rng.standard_normal(n), rng.standard_normal((k, n))
-        rd = rows * dinv
-        cap = rd.dot(rows.T)
-        assert np.array_equal(blas.mm(rd, False, rows, True), cap)
-        cap.flat[:: r + 1] += 1.0
-        lk, _ = lapack.dpotrf(cap, lower=1)
-        lf, info = blas.cholesky_lower_f(cap)
-        assert info == 0 and np.array_equal(np.tril(lf.T), np.tril(lk))
-        q = lapack.dtrtrs(lk, rd, lower=1)[0]
-        qt, _ = blas.trsm_lower_f(lf, rd)
-        assert np.array_equal(qt.T, q) and np.array_equal(blas.mtv(qt, g), q.dot(g))
-        qa = q.dot(a.T)
-        assert np.array_equal(blas.mm(qt, True, a, True), qa)
-        assert np.array_equal(blas.gram_t(qa), qa.T.dot(qa))
-        s = a.dot(a.T) + np.eye(k)
-        rhs = rng.standard_normal(k)
-        assert np.array_equal(blas.posv_lower(s, rhs)[0], lapack.dposv(s, rhs, lower=1)[1])
-        assert np.array_equal(blas.mv(a, g), a.dot(g))
-        assert np.array_equal(blas.mtv(a, rhs), a.T.dot(rhs))
+    for r, n in ((13, 63), (6, 51), (2, 5)):
+        p = QPProblem.allocate(n, np.zeros(0, bool), num_cost_rows=r)
+        p.h_rows = rng.standard_normal((r, n))
+        p.h_diag[:] = rng.uniform(0.1, 2.0, n)
+        p.g[:] = rng.standard_normal(n)
+        ok, dinv, qt, qg = kkt.woodbury(p.h_rows, p.h_diag, p.g)
+        ref = _InverseHessian(p)
+        assert ok and ref.ok
+        assert _close(dinv, ref.dinv) and _close(qt.T, ref.q) and _close(qg, ref.qg)
 
 
 def test_warm_start_compiled_equals_numpy(monkeypatch):

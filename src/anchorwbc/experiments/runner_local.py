@@ -36,6 +36,9 @@ def _worker_init(parent_pid: int | None) -> None:
     the worker dies with its parent (see :func:`.lifetime.die_with_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent(parent_pid)
+    from anchorwbc import kernels  # noqa: PLC0415
+
+    kernels.warmup()  # load the compiled kernels from the cache the parent filled
 
 
 def usable_cpus() -> int:
@@ -85,7 +88,12 @@ class _LocalPool:
         self._inflight: dict[Future[dict[str, Any]], _InFlight] = {}
 
     def run(self, specs: Iterable[TrialSpec]) -> None:
-        """Run all specs, recording each result as it completes."""
+        """Run all specs, recording each result as it completes.  The numba kernels are
+        compiled (or loaded) here first, so that the workers only load them from the cache
+        instead of each compiling them."""
+        from anchorwbc import kernels  # noqa: PLC0415
+
+        kernels.warmup()
         self._queue.extend(specs)
         try:
             while self._queue or self._suspects or self._inflight:

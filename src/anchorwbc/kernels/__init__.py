@@ -44,6 +44,41 @@ else:
 ENABLED = MODE == "numba" and HAVE_NUMBA
 
 
+def _drop_stale_cache() -> None:
+    """Numba's cache notices a change of a kernel's own file, not of a kernel it calls in
+    another file (a cached caller would keep the old callee's code).  So the kernels' cache
+    in ``__pycache__`` is keyed by a hash of all kernel sources together: when any of them
+    changes, the whole cache of this package is dropped and rebuilt on first use."""
+    import glob  # noqa: PLC0415
+    import hashlib  # noqa: PLC0415
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    digest = hashlib.sha256()
+    for path in sorted(glob.glob(os.path.join(here, "*.py"))):
+        with open(path, "rb") as fh:
+            digest.update(fh.read())
+    cache = os.path.join(here, "__pycache__")
+    stamp = os.path.join(cache, "anchorwbc-kernels.sha256")
+    try:
+        with open(stamp, encoding="ascii") as fh:
+            if fh.read().strip() == digest.hexdigest():
+                return
+    except OSError:
+        pass
+    try:
+        for path in glob.glob(os.path.join(cache, "*.nb[ic]")):
+            os.remove(path)
+        os.makedirs(cache, exist_ok=True)
+        with open(stamp, "w", encoding="ascii") as fh:
+            fh.write(digest.hexdigest() + "\n")
+    except OSError:  # a read-only install: numba then caches elsewhere (NUMBA_CACHE_DIR)
+        pass
+
+
+if ENABLED:
+    _drop_stale_cache()
+
+
 def jit(fn):
     """``numba.njit(cache=True)`` (the identity without numba)."""
     if not HAVE_NUMBA:  # pragma: no cover

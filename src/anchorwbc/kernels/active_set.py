@@ -34,7 +34,7 @@ from anchorwbc.kernels import blas, jit
 
 
 @jit
-def kkt_verdict(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
+def _verdict(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
                 sign: np.ndarray, side: np.ndarray, nu: np.ndarray, b: np.ndarray,
                 stat: np.ndarray, y: np.ndarray, tol: float, residual_rtol: float,
                 dual_rtol: float, stationarity_rtol: float,
@@ -101,6 +101,22 @@ def kkt_verdict(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.n
             k += 1
     order = np.argsort(active[:k], kind="mergesort")
     return False, active[:k][order], sides[:k][order]
+
+
+@jit
+def kkt_verdict(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
+                sign: np.ndarray, side: np.ndarray, nu: np.ndarray, b: np.ndarray,
+                stat: np.ndarray, y: np.ndarray, tol: float, residual_rtol: float,
+                dual_rtol: float, stationarity_rtol: float,
+                ) -> tuple[bool, np.ndarray, np.ndarray]:
+    """(accepted, active, side): ``accepted`` when the KKT conditions hold; otherwise the
+    corrected inequality entries (indices ascending) and their sides.
+
+    (The entry point for Python; :func:`candidate` calls the same code.  A cached numba
+    function that other cached kernels also call cannot be called from Python as well:
+    numba 0.68 then fails to box its results, "'descr' is NULL".)"""
+    return _verdict(z, lower, upper, index, sign, side, nu, b, stat, y, tol, residual_rtol,
+                    dual_rtol, stationarity_rtol)
 
 
 def kkt_verdict_numpy(z: np.ndarray, lower: np.ndarray, upper: np.ndarray, index: np.ndarray,
@@ -181,8 +197,8 @@ def candidate(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.
     x = blas.mv(qt, blas.mtv(qt, y)) - dinv * y  # −H⁻¹ y
     z = blas.mv(stack, x)
     stat = h_diag * x + blas.mtv(h_rows, blas.mv(h_rows, x)) + y
-    ok, active, sides = kkt_verdict(z, lower, upper, index, sign, side, nu, b, stat, y, tol,
-                                    residual_rtol, dual_rtol, stationarity_rtol)
+    ok, active, sides = _verdict(z, lower, upper, index, sign, side, nu, b, stat, y, tol,
+                                 residual_rtol, dual_rtol, stationarity_rtol)
     return 0, x, ok, active, sides
 
 

@@ -15,7 +15,9 @@ start (C order, or the transpose of a C array):
   operand, and ``cblas_dsyrk(RowMajor, Upper, …)`` plus a copy of the upper triangle when
   the operands are a matrix and its own transpose.
 
-Every dimension must exceed 1 (NumPy takes other paths for a row or a column); the callers
+These helpers are called only from other kernels (numba 0.68 cannot box the results of a
+cached function called both from Python and from other cached functions: "'descr' is
+NULL").  Every dimension must exceed 1 (NumPy takes other paths for a row or a column); the callers
 check.  :data:`AVAILABLE` is False when the libraries are not found (a NumPy not built
 with its bundled ``scipy-openblas64``): the kernels that need them are then not used.
 """
