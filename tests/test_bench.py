@@ -25,7 +25,8 @@ def _finite_positive(p: dict) -> bool:
 
 @pytest.fixture(scope="module")
 def short_result() -> dict:
-    return bench.run_bench(bench.bench_tree(seconds=0.3, warmup=0.05))
+    return bench.run_bench(bench.bench_tree(seconds=0.3, warmup=0.05), noise=3,
+                           profile_steps=30, kernels=False)
 
 
 def test_short_bench_has_documented_shape(short_result):
@@ -46,8 +47,44 @@ def test_short_bench_has_documented_shape(short_result):
         assert entry["steps"] == 300 and not entry["fell"]
         assert 0.0 < entry["glue_fraction"] < 1.0
         counts = entry["warm_start"]  # every solve of the run, warm-up included
-        assert set(counts) == {"warm_hits", "corrected", "cold_solves"}
-        assert sum(counts.values()) >= entry["steps"] and counts["cold_solves"] >= 1
+        assert set(counts) == {"warm_hits", "corrected", "cold_solves", "skipped"}
+        assert counts["warm_hits"] + counts["corrected"] + counts["cold_solves"] >= entry["steps"]
+        assert counts["cold_solves"] >= 1 and counts["skipped"] <= counts["cold_solves"]
+        assert 0.0 < entry["compiled_share"]["share"] < 1.0
+    noisy = result["noisy"]  # the same controllers under Table I's level-3 noise
+    assert noisy["level"] == 3 and noisy["sigmas_mm_deg_mm_s"] == list(bench.NOISE_LEVELS[3])
+    assert set(noisy["controllers"]) == {"proposed", "standard"}
+    for entry in noisy["controllers"].values():
+        assert _finite_positive(entry["step_us"]) and not entry["fell"]
+    targets = result["targets"]
+    assert "proposed:noisy_over_clean_step_median" in targets
+    for t in targets.values():
+        assert isinstance(t["met"], bool) and math.isfinite(t["value"])
+
+
+def test_noisy_tree_uses_table_one():
+    tree = bench.noisy_tree(bench.bench_tree(seconds=0.1), 2)
+    sp, sr, sv = bench.NOISE_LEVELS[2]
+    est = tree.estimator
+    assert est.kind == "noisy" and est.sigma_p == sp * 1e-3 and est.sigma_v == sv * 1e-3
+    assert est.sigma_r == pytest.approx(np.deg2rad(sr), rel=1e-15)
+    with pytest.raises(ValueError):
+        bench.noisy_tree(tree, len(bench.NOISE_LEVELS))
+
+
+def test_kernel_timing_shape(monkeypatch):
+    """The plumbing of the JIT / cached-load measurement (the real probe compiles every
+    kernel in a fresh cache, seconds: run by ``anchorwbc bench``, not here)."""
+    monkeypatch.setattr(bench, "_KERNEL_PROBE", "import json; print(json.dumps("
+                        "{'import_s': 0.1, 'warmup_s': 0.2, 'enabled': True}))")
+    out = bench.kernel_timing()
+    assert out == {"jit_first_run_s": 0.2, "cached_load_s": 0.2, "import_s": 0.1,
+                   "enabled": True}
+
+
+def test_cli_peer_placo_explains(capsys):
+    assert main(["bench", "--peer", "placo", "--seconds", "0.05", "--warmup", "0"]) == 2
+    assert "numpy" in capsys.readouterr().err
 
 
 def test_report_lists_every_phase(short_result):

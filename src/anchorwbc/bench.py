@@ -61,7 +61,7 @@ VERSION_PACKAGES = ("numpy", "scipy", "numba", "mujoco", "daqp", "proxsuite", "a
                     "tsid", "libtsid", "pin", "eiquadprog", "placo")
 
 
-PEERS = ("tsid",)
+PEERS = ("tsid", "placo")
 
 #: The targets of issue #15 (µs, fractions, factors), checked in the JSON's ``targets``.
 TARGETS = {"proposed_step_median_us": 120.0, "proposed_step_p99_us": 400.0,
@@ -364,7 +364,7 @@ def package_versions() -> dict[str, str | None]:
 
 def run_bench(config: RunConfig, peer: str | None = None,
               progress: Callable[[str], None] | None = None, noise: int | None = None,
-              profile: bool = True, kernels: bool = True) -> dict:
+              profile: bool = True, kernels: bool = True, profile_steps: int = 1000) -> dict:
     """Run the benchmark of a resolved tree (:func:`bench_tree`); returns the JSON-ready
     result.
 
@@ -390,6 +390,10 @@ def run_bench(config: RunConfig, peer: str | None = None,
 
         tsid_peer.require()
         peer_mod = tsid_peer
+    elif peer == "placo":
+        from anchorwbc.peers import placo_peer  # noqa: PLC0415
+
+        placo_peer.require()  # raises PeerUnavailable (see the module)
     result: dict = {"machine": machine_info(), "versions": package_versions(),
                     "config": config.to_dict(), "controllers": {}}
     runs: dict[str, ControllerRun] = {}
@@ -400,7 +404,8 @@ def run_bench(config: RunConfig, peer: str | None = None,
         result["controllers"][name] = controller_summary(runs[name])
         if profile:
             gc.collect()
-            result["controllers"][name]["compiled_share"] = compiled_share(name, config)
+            result["controllers"][name]["compiled_share"] = compiled_share(
+                name, config, steps=profile_steps)
     if noise is not None:
         noisy = noisy_tree(config, noise)
         result["noisy"] = {"level": noise, "sigmas_mm_deg_mm_s": list(NOISE_LEVELS[noise]),
