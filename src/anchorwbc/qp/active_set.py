@@ -147,6 +147,7 @@ class ActiveSetWarmStart:
         self.skip_after, self.probe_every = skip_after, max(1, probe_every)
         self._sets: dict[int, _WorkingSet] = {}
         self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
+        self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
         # counters: solves accepted from the previous set, after corrections, and cold
         # (of which ``skipped`` without a warm attempt, see the module docstring)
         self.warm_hits = 0
@@ -157,6 +158,7 @@ class ActiveSetWarmStart:
     def reset(self) -> None:
         self._sets.clear()
         self._misses.clear()
+        self._pending.clear()
 
     def _attempt(self, key: int) -> bool:
         """Whether to try the warm start on this problem now (see the module docstring)."""
@@ -168,10 +170,9 @@ class ActiveSetWarmStart:
             return self.inner.solve(problem)
         t0 = time.perf_counter()
         key = id(problem)
-        ws = self._sets.get(key)
-        if ws is not None:
+        if key in self._sets or key in self._pending:
             if self._attempt(key):
-                x = self._warm(problem, ws)
+                x = self._warm(problem, self._working_set(problem, key))
                 if x is not None:
                     self._misses[key] = 0
                     return QPResult(x, True, "optimal (verified warm start)", _us(t0))
@@ -181,9 +182,25 @@ class ActiveSetWarmStart:
         self.cold_solves += 1
         result = self.inner.solve(problem)
         if result.ok:
-            self._sets[id(problem)] = self._working_set_of(problem, result)
+            n_all = problem.n + problem.C.shape[0]
+            if result.duals is not None and result.duals.shape[0] == n_all:
+                # the set follows from the multipliers and the problem's fixed structure
+                # alone, so it is formed when next needed (skipped steps never need it)
+                self._pending[key] = result.duals
+                self._sets.pop(key, None)
+            else:
+                self._sets[key] = self._working_set_of(problem, result)
+                self._pending.pop(key, None)
         return QPResult(result.x, result.ok, result.status, _us(t0), result.iterations,
                         result.duals)
+
+    def _working_set(self, p: QPProblem, key: int) -> _WorkingSet:
+        """The problem's working set (formed from a cold solve's multipliers if pending)."""
+        duals = self._pending.pop(key, None)
+        if duals is not None:
+            self._sets[key] = self._working_set_of(p, QPResult(p.g, True, "", 0.0,
+                                                                duals=duals))
+        return self._sets[key]
 
     # -- warm path ------------------------------------------------------------------------
     def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:

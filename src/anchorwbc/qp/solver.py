@@ -125,8 +125,12 @@ class DaqpSolver:
         _, (bl, bu) = problem.stacked()
         bu = np.minimum(bu, DAQP_INF)
         bl = np.maximum(bl, -DAQP_INF)
-        sense = np.zeros(bu.shape[0], dtype=np.int32)
-        sense[n:][problem.equality] = 5
+        sense = problem.__dict__.get("_daqp_sense")  # fixed by the problem's structure
+        if sense is None or sense.shape[0] != bu.shape[0]:
+            sense = np.zeros(bu.shape[0], dtype=np.int32)
+            sense[n:][problem.equality] = 5
+            problem.__dict__["_daqp_sense"] = sense
+        sense = sense.copy()  # DAQP may write its active set into it
         t0 = time.perf_counter()
         try:
             x, _, flag, info = self._daqp.solve(
