@@ -11,6 +11,17 @@ from anchorwbc.robots import RobotSpecError, load_robot
 from anchorwbc.robots.description import valkyrie
 from anchorwbc.robots.registry import example_robot_data_dir
 
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels():
+    """Compile the numba kernels into their cache once, first: the tests that start the
+    CLI in a subprocess (and time it, e.g. the Ctrl-C test) then only load them."""
+    from anchorwbc import kernels
+
+    kernels.warmup()
+
+
 #: The built-in robots that come from example-robot-data URDFs (extra ``[robots]``).
 FILE_ROBOTS = ("talos", "g1")
 

@@ -16,6 +16,7 @@ from typing import Literal
 
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.config.types import NonNegative, NonNegativeInt, Positive, UnitInterval
 from anchorwbc.controllers.base import (
     BaseController,
@@ -166,6 +167,13 @@ class WholeBodyController(BaseController):
 
     def step(self, q: np.ndarray, v: np.ndarray, t: float,
              ref: ControlReference) -> ControlOutput:
+        try:
+            return self._step(q, v, t, ref)
+        except SystemError as exc:  # Ctrl-C inside a numba kernel arrives wrapped
+            raise kernels.unwrap_interrupt(exc) from exc
+
+    def _step(self, q: np.ndarray, v: np.ndarray, t: float,
+              ref: ControlReference) -> ControlOutput:
         t0 = time.perf_counter()
         self.model.update(q, v)
         t1 = time.perf_counter()

@@ -88,6 +88,18 @@ def jit(fn):
     return numba.njit(cache=True, nogil=True)(fn)
 
 
+def unwrap_interrupt(exc: BaseException) -> BaseException:
+    """The ``KeyboardInterrupt`` behind ``exc`` if there is one, else ``exc``: a cached
+    kernel runs a little Python (numba unpickles the dtype of each array it returns), and a
+    Ctrl-C arriving there comes out as a ``SystemError`` caused by the interrupt."""
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return seen
+        seen = seen.__cause__ or seen.__context__
+    return exc
+
+
 def warmup() -> float:
     """Compile (or load from the cache) every kernel by calling it once on small data;
     returns the wall time [s].  In a fresh cache directory (``NUMBA_CACHE_DIR``) this is the
