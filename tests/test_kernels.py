@@ -196,3 +196,26 @@ def test_task_accelerations_equal_numpy():
         w, jd = rng.standard_normal(3), rng.standard_normal(3)
         ref = 100.0 * rotation_error(r_des, r) - (20.0 * w + jd)
         assert _close(tasks.orientation_acceleration(r_des, r, w, jd, 100.0, 20.0), ref)
+
+
+def test_certificate_kernels_equal_numpy(recorded, monkeypatch):
+    """The proposed controller's certificate products and (18) residual, kernels on and off,
+    on the recorded walk: every logged certificate is the same."""
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
+
+    keys = ("V", "H", "p_null", "p_int", "supply", "ot", "interface_residual")
+    logs = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        _, ctrl, *_ = build_walk(walk_tree(controller="proposed"))
+        q, v, t, *_ = recorded[0]
+        ctrl.reset(q, v, t)
+        rows = []
+        for q, v, t, ref, _x2 in recorded[::3]:
+            log = ctrl.step(q, v, t, ref).log
+            rows.append(np.array([log[k] for k in keys]))
+        logs[mode] = np.array(rows)
+        from anchorwbc.kernels import certificates
+
+        assert ctrl._compiled == (mode and certificates.AVAILABLE)
+    assert _close(logs[True], logs[False])

@@ -22,10 +22,12 @@ from typing import Literal
 import numpy as np
 
 from anchorwbc import certificates as cert
+from anchorwbc import kernels
 from anchorwbc.config.types import Fraction, Negative, NonNegative, Positive
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
+from anchorwbc.kernels import certificates as _cert_kernels
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.constraints import (
     InterfaceConstraint,
@@ -81,6 +83,7 @@ class ProposedController(WholeBodyController):
         self.alpha = 0.0
         self.alpha_bounds: cert.AlphaBounds | None = None
         self._full = self.config.formulation == "full"
+        self._compiled = False  # certificate kernels usable this step (set by prepare)
 
     # -- QP structure -------------------------------------------------------------------
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
@@ -134,6 +137,10 @@ class ProposedController(WholeBodyController):
         jbar_t = self._jbar.T
         self._jb_b = jbar_t.dot(uv_b)  # J̄ᵀ K_D Jᵀ (3, 3)
         terms = InterfaceTerms(uv_a, uv_b, jbar_t, self.kd, self._jb_b)
+        # the certificate kernels re-issue NumPy's BLAS calls for these operand layouts
+        self._compiled = (kernels.ENABLED and _cert_kernels.AVAILABLE
+                          and jbar_t.flags.c_contiguous and uv_b.flags.f_contiguous
+                          and model.J.flags.c_contiguous and model.M.flags.c_contiguous)
         return StepTargets(u2_des=self._u2_des), terms
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
@@ -152,12 +159,18 @@ class ProposedController(WholeBodyController):
         terms, prod = ctx.interface, self._products(u2)
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
-        p_null = float(model.v.dot(du))
-        if self._full:
-            residual = du - nullspace_projector_t(model.J, terms.jbar_t) @ x[lay.tau0]
+        if not self._full and self._compiled:
+            p_null, res = _cert_kernels.interface_power(
+                model.M, x[lay.qdd], ctx.passive, terms.uv_a, terms.uv_B.T, u2, model.v,
+                terms.jbar_t)
         else:
-            residual = terms.jbar_t.dot(du)
+            du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
+            p_null = float(model.v.dot(du))
+            if self._full:
+                residual = du - nullspace_projector_t(model.J, terms.jbar_t) @ x[lay.tau0]
+            else:
+                residual = terms.jbar_t.dot(du)
+            res = float(np.abs(residual).max())
         return {
             "y1_est": model.com.copy(), "y2": self._x2, "u2_des": self._u2_des, "u2": u2,
             "alpha": alpha,
@@ -168,7 +181,7 @@ class ProposedController(WholeBodyController):
             "p_int": cert.internal_power_of(prod, p_null),  # (13)
             "supply": cert.supply_of(prod, kc),  # (13)
             "ot": cert.other_terms_of(prod, kc, alpha, model.mass),  # for (12)
-            "interface_residual": float(np.abs(residual).max()),
+            "interface_residual": res,
         }
 
     def _products(self, u2: np.ndarray) -> cert.StepProducts:
@@ -176,6 +189,10 @@ class ProposedController(WholeBodyController):
         :meth:`prepare`."""
         model, e = self.model, self._e
         v = model.v
+        if self._compiled:
+            return cert.StepProducts(*_cert_kernels.step_products(
+                v, model.M, model.J, self.kd, model.bias, model.tau_g, e, u2, self._jb_b,
+                self._jbar.T))
         jv, kdv = model.J.dot(v), self.kd * v
         cv = model.bias - model.tau_g  # C v
         return cert.StepProducts(

@@ -106,8 +106,9 @@ def warmup() -> float:
     first-run JIT cost, otherwise the cached-load time."""
     t0 = time.perf_counter()
     if HAVE_NUMBA:
-        from anchorwbc.kernels import active_set, qp_rows, tasks  # noqa: PLC0415
+        from anchorwbc.kernels import active_set, certificates, qp_rows, tasks  # noqa: PLC0415
 
+        certificates.warmup()
         qp_rows.warmup()
         active_set.warmup()
         tasks.warmup()

@@ -89,6 +89,7 @@ if HAVE_NUMBA:
         _i32, _i32, _i32, _i64, _i64, _i64, _f64, _p, _i64, _p, _i64, _f64, _p, _i64))
     _dsyrk = types.ExternalFunction("anchorwbc_dsyrk", types.void(
         _i32, _i32, _i32, _i64, _i64, _f64, _p, _i64, _f64, _p, _i64))
+    _ddot = types.ExternalFunction("anchorwbc_ddot", _f64(_i64, _p, _i64, _p, _i64))
     # LAPACK (scipy.linalg.cython_lapack: every argument by address, 32-bit integers)
     _dpotrf = types.ExternalFunction("anchorwbc_dpotrf", types.void(_p, _p, _p, _p, _p))
     _dtrtrs = types.ExternalFunction("anchorwbc_dtrtrs", types.void(
@@ -103,6 +104,12 @@ ROW, COL = np.int32(101), np.int32(102)
 NOTRANS, TRANS = np.int32(111), np.int32(112)
 UPPER = np.int32(121)
 _L, _N = ord("L"), ord("N")
+
+
+@jit
+def vdot(x: np.ndarray, y: np.ndarray) -> float:
+    """``x.dot(y)`` for contiguous 1-D ``x``, ``y`` of the same length > 1 (``cblas_ddot``)."""
+    return _ddot(x.shape[0], x.ctypes.data, 1, y.ctypes.data, 1)
 
 
 @jit
