@@ -203,6 +203,9 @@ class NominalModel:
         self.points_per_foot = n = counts.pop()
         self._offsets = np.zeros((n * nf, 3))
         self.corner_offsets = {s: self._offsets[n * k:n * k + n] for k, s in enumerate(SIDES)}
+        # the stack and each foot's rows in it (for the kernels of anchorwbc.kernels)
+        self.corner_offsets_stack = self._offsets
+        self.corner_rows = {s: (n * k, n * k + n) for k, s in enumerate(SIDES)}
         self._corner_map = np.zeros((3 * n * nf, 6 * nf))
         idx, src, sign = [], [], []
         for k in range(nf):
@@ -220,6 +223,9 @@ class NominalModel:
         self._corner_jac = np.zeros((3 * n * nf, nv))
         self.contact_jac = {s: self._corner_jac[3 * n * k:3 * n * (k + 1)]
                             for k, s in enumerate(SIDES)}
+        # each foot's rows in the stack ``corner_jac`` (for the kernels of anchorwbc.kernels)
+        self.corner_jac = self._corner_jac
+        self.contact_rows = {s: (3 * n * k, 3 * n * (k + 1)) for k, s in enumerate(SIDES)}
         self._sole_jacs = self._kin[0:6 * nf]  # the feet are the first frames
 
     def __getstate__(self) -> dict:

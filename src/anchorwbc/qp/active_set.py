@@ -27,6 +27,17 @@ with a wrong-sign multiplier leave, violated ones enter: a primal-dual active-se
 most ``max_corrections`` times, and then the full problem is solved cold by the inner
 solver, whose multipliers (or, without them, the rows found at their bounds) seed the next
 step.  ``ActiveSetWarmStart(inner, enabled=False)`` always solves cold.
+
+Noisy states.  Under the paper's Table I estimation noise the QP changes so much from one
+step to the next (a fresh velocity error each step moves the interface terms of (8) by
+≈ 100 N) that the previous working set is almost never right: the warm attempt, its
+corrections and then the cold solve all ran, and the solve median went from 0.1 to 0.6 ms.
+So after ``skip_after`` (16) consecutive failed warm attempts on a problem, the warm attempt
+is skipped (straight to the cold solver) except on every ``probe_every``-th step, which
+tries it again; one success restores it.  A skipped attempt only changes the answer where it
+would have succeeded.  Clean runs never get there: the longest run of failed attempts in the
+stand and walk runs of every controller (default and ``fast`` gaits) is 5, so they are
+unchanged bit for bit (with ``skip_after=3`` the standard walk's torques moved by 5e-10).
 """
 
 from __future__ import annotations
@@ -36,6 +47,9 @@ import time
 import numpy as np
 from scipy.linalg import lapack
 
+from anchorwbc import kernels
+from anchorwbc.kernels import active_set as _kkt
+from anchorwbc.kernels import blas as _blas
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
 
 _dpotrf, _dposv, _dtrtrs = lapack.dpotrf, lapack.dposv, lapack.dtrtrs
@@ -122,40 +136,76 @@ class ActiveSetWarmStart:
 
     def __init__(self, inner: QPSolver, enabled: bool = True, max_corrections: int = 2,
                  tol: float = 1e-6, residual_rtol: float = 1e-8, dual_rtol: float = 1e-9,
-                 stationarity_rtol: float = 1e-9) -> None:
+                 stationarity_rtol: float = 1e-9, skip_after: int = 16,
+                 probe_every: int = 8) -> None:
         self.inner = inner
         self.name = f"{inner.name}+active-set" if enabled else inner.name
         self.enabled = enabled
         self.max_corrections = max_corrections
         self.tol, self.residual_rtol = tol, residual_rtol
         self.dual_rtol, self.stationarity_rtol = dual_rtol, stationarity_rtol
+        self.skip_after, self.probe_every = skip_after, max(1, probe_every)
         self._sets: dict[int, _WorkingSet] = {}
+        self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
+        self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
         # counters: solves accepted from the previous set, after corrections, and cold
+        # (of which ``skipped`` without a warm attempt, see the module docstring)
         self.warm_hits = 0
         self.corrected = 0
         self.cold_solves = 0
+        self.skipped = 0
 
     def reset(self) -> None:
         self._sets.clear()
+        self._misses.clear()
+        self._pending.clear()
+
+    def _attempt(self, key: int) -> bool:
+        """Whether to try the warm start on this problem now (see the module docstring)."""
+        misses = self._misses.get(key, 0)
+        return misses < self.skip_after or (misses - self.skip_after) % self.probe_every == 0
 
     def solve(self, problem: QPProblem) -> QPResult:
         if not self.enabled:
             return self.inner.solve(problem)
         t0 = time.perf_counter()
-        ws = self._sets.get(id(problem))
-        if ws is not None:
-            x = self._warm(problem, ws)
-            if x is not None:
-                return QPResult(x, True, "optimal (verified warm start)", _us(t0))
+        key = id(problem)
+        if key in self._sets or key in self._pending:
+            if self._attempt(key):
+                x = self._warm(problem, self._working_set(problem, key))
+                if x is not None:
+                    self._misses[key] = 0
+                    return QPResult(x, True, "optimal (verified warm start)", _us(t0))
+            else:
+                self.skipped += 1
+            self._misses[key] = self._misses.get(key, 0) + 1
         self.cold_solves += 1
         result = self.inner.solve(problem)
         if result.ok:
-            self._sets[id(problem)] = self._working_set_of(problem, result)
+            n_all = problem.n + problem.C.shape[0]
+            if result.duals is not None and result.duals.shape[0] == n_all:
+                # the set follows from the multipliers and the problem's fixed structure
+                # alone, so it is formed when next needed (skipped steps never need it)
+                self._pending[key] = result.duals
+                self._sets.pop(key, None)
+            else:
+                self._sets[key] = self._working_set_of(problem, result)
+                self._pending.pop(key, None)
         return QPResult(result.x, result.ok, result.status, _us(t0), result.iterations,
                         result.duals)
 
+    def _working_set(self, p: QPProblem, key: int) -> _WorkingSet:
+        """The problem's working set (formed from a cold solve's multipliers if pending)."""
+        duals = self._pending.pop(key, None)
+        if duals is not None:
+            self._sets[key] = self._working_set_of(p, QPResult(p.g, True, "", 0.0,
+                                                                duals=duals))
+        return self._sets[key]
+
     # -- warm path ------------------------------------------------------------------------
     def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        if kernels.ENABLED and _kernel_fits(p, ws):
+            return self._warm_compiled(p, ws)
         hinv = _InverseHessian(p)
         if not hinv.ok:
             return None
@@ -188,50 +238,72 @@ class ActiveSetWarmStart:
             ws = verdict
         return None
 
+    def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        """:meth:`_warm` for the structured Hessian by the kernels
+        :func:`~anchorwbc.kernels.active_set.woodbury` and
+        :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical)."""
+        ok, dinv, qt, qg = _kkt.woodbury(p.h_rows, p.h_diag, p.g)
+        if not ok:
+            return None
+        stack, limits = p.stacked()
+        flat = limits.reshape(-1)
+        lower, upper = limits
+        size = stack.shape[0]
+        tols = (self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol)
+        for k in range(self.max_corrections + 1):
+            for _ in range(2):
+                status, x, accepted, active, side = _kkt.candidate(
+                    stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side, p.g,
+                    dinv, qt, qg, p.h_rows, p.h_diag, *tols)
+                if status != 2:
+                    break
+                # a bound that was active has become infinite
+                ws = ws.without(~np.isfinite(flat[ws.limit]), size)
+            if status != 0:
+                return None
+            if accepted:
+                self._sets[id(p)] = ws
+                if k == 0:
+                    self.warm_hits += 1
+                else:
+                    self.corrected += 1
+                return x
+            if not np.all(np.isfinite(x)):
+                verdict = _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0),
+                                      size)
+            else:
+                neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
+                verdict = _WorkingSet(ws.index[:neq], active, side, size)
+            if verdict.same_as(ws):
+                return None
+            ws = verdict
+        return None
+
     def _verify(self, p: QPProblem, stack: np.ndarray, limits: np.ndarray, x: np.ndarray,
                 y: np.ndarray, b: np.ndarray, nu: np.ndarray,
                 ws: _WorkingSet) -> _WorkingSet | None:
         """None when (x, ν) satisfies the KKT conditions of the full problem (within the
         tolerances); otherwise the corrected working set (the same set when only the
-        accuracy failed)."""
+        accuracy failed): one primal-dual active-set step, inequalities whose multiplier
+        has the wrong sign leave the set, violated bounds and rows enter it.  The element-wise
+        checks are :func:`anchorwbc.kernels.active_set.kkt_verdict` (or its NumPy form)."""
         z = stack.dot(x)
         lower, upper = limits
-        excess = np.maximum(z - upper, lower - z)  # > 0 outside [lower, upper]
-        excess[ws.index] = -np.inf  # working entries: checked by their residual below
-        worst_sign = float((ws.sign * nu).min()) if nu.size else 0.0
         if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
             stat = p.h_diag * x + p.h_rows.T.dot(p.h_rows.dot(x)) + y
         else:
             stat = p.H.dot(x) + y
-        if (excess.max() <= self.tol
-                and worst_sign >= -self.dual_rtol * (1.0 + float(np.abs(nu).max()))
-                and float(np.abs(z[ws.index] - b).max()) <= self.tol + self.residual_rtol
-                * float(np.abs(b).max())
-                and float(np.abs(stat).max()) <= self.stationarity_rtol * (
-                    1.0 + float(np.abs(y).max()))):
+        verdict = _kkt.kkt_verdict if kernels.ENABLED else _kkt.kkt_verdict_numpy
+        ok, active, side = verdict(z, lower, upper, ws.index, ws.sign, ws.side, nu, b, stat,
+                                   y, self.tol, self.residual_rtol, self.dual_rtol,
+                                   self.stationarity_rtol)
+        if ok:
             return None
-        return self._corrected(p, stack, x, z, limits, nu, ws)
-
-    def _corrected(self, p: QPProblem, stack: np.ndarray, x: np.ndarray, z: np.ndarray,
-                   limits: np.ndarray, nu: np.ndarray, ws: _WorkingSet) -> _WorkingSet:
-        """One primal-dual active-set step: inequalities whose multiplier has the wrong sign
-        leave the set, violated bounds and rows enter it."""
         size = stack.shape[0]
         if not np.all(np.isfinite(x)):
             return _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
-        lower, upper = limits
-        above, below = z - upper > self.tol, lower - z > self.tol
-        above[ws.index] = False
-        below[ws.index] = False
-        wrong = ws.sign * nu < -self.dual_rtol * (1.0 + np.abs(nu).max())
         neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
-        keep = ~wrong[neq:]
-        active = np.concatenate([ws.index[neq:][keep], np.flatnonzero(above),
-                                 np.flatnonzero(below)])
-        side = np.concatenate([ws.side[neq:][keep], np.ones(np.count_nonzero(above)),
-                               -np.ones(np.count_nonzero(below))])
-        order = np.argsort(active, kind="stable")
-        return _WorkingSet(ws.index[:neq], active[order], side[order], size)
+        return _WorkingSet(ws.index[:neq], active, side, size)
 
     # -- seeding from a cold solve --------------------------------------------------------
     @staticmethod
@@ -253,6 +325,16 @@ class ActiveSetWarmStart:
                             np.where(np.isfinite(lower) & (z - lower <= tol), -1.0, 0.0))
         active = np.flatnonzero(free & (side != 0.0))
         return _WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
+
+
+def _kernel_fits(p: QPProblem, ws: _WorkingSet) -> bool:
+    """Whether the compiled warm path applies: structured H with D ≻ 0 and C-ordered data,
+    and every dimension > 1 (NumPy's products take other BLAS paths for a row or a column;
+    the working set always keeps its equality rows, so its size stays ≥ their count)."""
+    rows = p.h_rows
+    return (_blas.AVAILABLE and p.structured and rows.ndim == 2 and rows.shape[0] > 1
+            and p.n > 1 and rows.flags.c_contiguous and p.G is not None
+            and int(np.count_nonzero(ws.sign == 0.0)) > 1 and bool(p.h_diag.min() > 0.0))
 
 
 def _us(t0: float) -> float:

@@ -1,0 +1,221 @@
+"""The numba kernels (anchorwbc.kernels) against their NumPy reference forms.
+
+Each kernel is compared with its NumPy form on data of the recorded walk (``recorded``
+fixture) and on synthetic data with other sizes (e.g. 8 contact points per foot); the
+whole controller step with the kernels on and off must give the same solution.  The
+kernels are exact re-orderings of element-wise work, so the comparisons hold to 1e-12
+relative (they are in fact bit-identical)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from anchorwbc import kernels
+from anchorwbc.kernels import active_set as kkt
+from anchorwbc.kernels import qp_rows
+
+RTOL = 1e-12
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> bool:
+    """a = b to RTOL relative to max(1, ‖b‖∞) over the finite entries; infinite ones equal."""
+    if a.shape != b.shape:
+        return False
+    finite = np.isfinite(b)
+    if not np.array_equal(a[~finite], b[~finite]):
+        return False
+    scale = max(1.0, float(np.abs(b[finite]).max())) if finite.any() else 1.0
+    return bool(np.all(np.abs(a[finite] - b[finite]) <= RTOL * scale))
+
+
+@pytest.mark.parametrize("points", [4, 8])
+def test_dynamics_rows_synthetic(points):
+    rng = np.random.default_rng(points)
+    nv, nfeet = 11, 2
+    m = rng.standard_normal((nv, nv))
+    jac = rng.standard_normal((3 * points * nfeet, nv))
+    src = np.array([[3 * points, 6 * points], [0, 3 * points]])  # feet in either order
+    n = nv + 3 * points * nfeet + 3
+    dst = np.array([nv, nv + 3 * points])
+    for r0, k in ((0, 6), (6, nv - 6)):
+        a, b = np.zeros((k, n)), np.zeros((k, n))
+        qp_rows.dynamics_rows(a, m, jac, r0, 0, src, dst)
+        qp_rows.dynamics_rows_numpy(b, m, jac, r0, 0, src, dst)
+        assert _close(a, b)
+        assert np.array_equal(a[:, :nv], m[r0:r0 + k])
+
+
+def _kkt_case(rng, size=30, k=8, neq=3):
+    z = rng.standard_normal(size)
+    lower, upper = z - rng.uniform(-0.01, 1.0, size), z + rng.uniform(-0.01, 1.0, size)
+    lower[rng.random(size) < 0.3] = -np.inf
+    upper[rng.random(size) < 0.3] = np.inf
+    index = np.sort(rng.choice(size, k, replace=False))
+    index = np.concatenate([index[:neq], index[neq:]])
+    side = np.where(rng.random(k) < 0.5, 1.0, -1.0)
+    side[:neq] = 1.0
+    sign = side.copy()
+    sign[:neq] = 0.0
+    nu = rng.standard_normal(k) * rng.choice([1e-12, 1.0], k)
+    b = z[index] + rng.choice([0.0, 1e-9, 1e-3], k)
+    stat = rng.standard_normal(12) * rng.choice([1e-13, 1e-3])
+    y = rng.standard_normal(12)
+    return z, lower, upper, index, sign, side, nu, b, stat, y
+
+
+def test_kkt_verdict_random():
+    rng = np.random.default_rng(7)
+    accepted = 0
+    for _ in range(400):
+        case = _kkt_case(rng)
+        for tol in (1e-6, 0.5):
+            a = kkt.kkt_verdict(*case, tol, 1e-8, 1e-9, 1e-9)
+            b = kkt.kkt_verdict_numpy(*case, tol, 1e-8, 1e-9, 1e-9)
+            assert a[0] == b[0]
+            assert np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+            accepted += a[0]
+    assert 0 < accepted < 800  # both verdicts were exercised
+
+
+def test_kkt_verdict_nan_rejects():
+    rng = np.random.default_rng(1)
+    case = list(_kkt_case(rng))
+    case[8] = np.zeros_like(case[8])
+    case[0][0] = np.nan
+    assert not kkt.kkt_verdict(*case, 1e9, 1.0, 1.0, 1.0)[0]
+    assert not kkt.kkt_verdict_numpy(*case, 1e9, 1.0, 1.0, 1.0)[0]
+
+
+@pytest.mark.parametrize("name", ["proposed", "standard"])
+def test_controller_step_kernels_equal_numpy(recorded, name, monkeypatch):
+    """The whole step (QP rows by the kernels, warm start's verdicts) on recorded states:
+    kernels on and off give the same QP and solution."""
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    outs = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        _, ctrl, *_ = build_walk(walk_tree(controller=name))
+        q, v, t, *_ = recorded[0]
+        ctrl.reset(q, v, t)
+        rows = []
+        for q, v, t, ref, _x2 in recorded[::3]:
+            out = ctrl.step(q, v, t, ref)
+            qp = ctrl.qp_for(ref.stance)
+            p = qp.problem
+            rows.append((out.tau.copy(), out.qdd.copy(), p.C.copy(), p.g.copy(),
+                         p.h_rows.copy(), p.limits.copy()))
+        outs[mode] = rows
+    for a, b in zip(outs[True], outs[False], strict=True):
+        for x, y in zip(a, b, strict=True):
+            assert _close(x, y)
+
+
+def test_warmup_compiles_every_kernel():
+    assert kernels.warmup() >= 0.0
+
+
+def test_woodbury_equals_numpy():
+    """The compiled Woodbury factor (NumPy's BLAS and SciPy's LAPACK called from the kernel,
+    :mod:`anchorwbc.kernels.blas`) against the NumPy form's factor."""
+    from anchorwbc.kernels import blas
+    from anchorwbc.qp.active_set import _InverseHessian
+    from anchorwbc.qp.solver import QPProblem
+
+    if not blas.AVAILABLE:
+        pytest.skip("NumPy's bundled OpenBLAS not found")
+    rng = np.random.default_rng(0)
+    for r, n in ((13, 63), (6, 51), (2, 5)):
+        p = QPProblem.allocate(n, np.zeros(0, bool), num_cost_rows=r)
+        p.h_rows = rng.standard_normal((r, n))
+        p.h_diag[:] = rng.uniform(0.1, 2.0, n)
+        p.g[:] = rng.standard_normal(n)
+        ok, dinv, qt, qg = kkt.woodbury(p.h_rows, p.h_diag, p.g)
+        ref = _InverseHessian(p)
+        assert ok and ref.ok
+        assert _close(dinv, ref.dinv) and _close(qt.T, ref.q) and _close(qg, ref.qg)
+
+
+def test_warm_start_compiled_equals_numpy(monkeypatch):
+    """The compiled warm path and the NumPy one answer a sequence of nearby QPs alike."""
+    from anchorwbc.qp.active_set import ActiveSetWarmStart
+    from anchorwbc.qp.solver import DaqpSolver, QPProblem
+
+    n, m_eq, m_in, r = 14, 3, 12, 4
+    results = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        rng = np.random.default_rng(11)
+        equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
+        p = QPProblem.allocate(n, equality, num_cost_rows=r)
+        p.h_diag[:] = rng.uniform(0.5, 2.0, n)
+        p.C[:] = rng.standard_normal((m_eq + m_in, n))
+        x0 = rng.standard_normal(n)
+        solver, out = ActiveSetWarmStart(DaqpSolver()), []
+        rows0, g0 = rng.standard_normal((r, n)), rng.standard_normal(n)
+        for _ in range(40):  # nearby problems, like consecutive control steps
+            p.h_rows = rows0 + 0.02 * rng.standard_normal((r, n))
+            p.g[:] = g0 + 0.02 * rng.standard_normal(n)
+            c0 = p.C @ x0
+            p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
+            p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + 0.1
+            p.lb[:] = x0 - 0.5
+            out.append(solver.solve(p).x.copy())
+        results[mode] = (out, solver.warm_hits, solver.corrected, solver.cold_solves)
+    assert results[True][1:] == results[False][1:] and results[True][1] > 10
+    for a, b in zip(results[True][0], results[False][0], strict=True):
+        assert _close(a, b)
+
+
+@pytest.mark.parametrize("points", [4, 8])
+def test_contact_moment_rows_equal_skew_row(points):
+    from anchorwbc.kernels import tasks
+    from anchorwbc.model import skew_row
+
+    rng = np.random.default_rng(points)
+    offsets = rng.standard_normal((2 * points, 3))
+    foot_pos, com = rng.standard_normal((2, 3)), rng.standard_normal(3)
+    rows = np.array([[points, 2 * points], [0, points]])  # stance order: right, left
+    arms = np.concatenate([offsets[points:] + (foot_pos[0] - com),
+                           offsets[:points] + (foot_pos[1] - com)])
+    assert _close(tasks.contact_moment_rows(offsets, rows, foot_pos, com), skew_row(arms))
+
+
+def test_task_accelerations_equal_numpy():
+    from scipy.spatial.transform import Rotation
+
+    from anchorwbc.kernels import tasks
+    from anchorwbc.qp.tasks.orientation import rotation_error
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        r_des, r = (Rotation.random(random_state=rng).as_matrix() for _ in range(2))
+        w, jd = rng.standard_normal(3), rng.standard_normal(3)
+        ref = 100.0 * rotation_error(r_des, r) - (20.0 * w + jd)
+        assert _close(tasks.orientation_acceleration(r_des, r, w, jd, 100.0, 20.0), ref)
+
+
+def test_certificate_kernels_equal_numpy(recorded, monkeypatch):
+    """The proposed controller's certificate products and (18) residual, kernels on and off,
+    on the recorded walk: every logged certificate is the same."""
+    from anchorwbc.scenarios.walk import build_walk, walk_tree
+
+    keys = ("V", "H", "p_null", "p_int", "supply", "ot", "interface_residual")
+    logs = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        _, ctrl, *_ = build_walk(walk_tree(controller="proposed"))
+        q, v, t, *_ = recorded[0]
+        ctrl.reset(q, v, t)
+        rows = []
+        for q, v, t, ref, _x2 in recorded[::3]:
+            log = ctrl.step(q, v, t, ref).log
+            rows.append(np.array([log[k] for k in keys]))
+        logs[mode] = np.array(rows)
+        from anchorwbc.kernels import certificates
+
+        assert ctrl._compiled == (mode and certificates.AVAILABLE)
+    assert _close(logs[True], logs[False])
