@@ -385,6 +385,12 @@ def run_bench(config: RunConfig, peer: str | None = None,
     if peer not in (None, *PEERS):
         raise ValueError(f"unknown peer {peer!r}; peers: {', '.join(PEERS)}")
     peer_mod = None
+    if peer is not None and not config.robot_model.is_default:
+        from anchorwbc.config import ConfigError  # noqa: PLC0415
+
+        raise ConfigError(f"--peer {peer} replays on the robot's own feet and armature; "
+                          "robot_model (e.g. --preset paper_feet, no_armature) is not "
+                          "supported with a peer")
     if peer == "tsid":
         from anchorwbc.peers import tsid_peer  # noqa: PLC0415
 
