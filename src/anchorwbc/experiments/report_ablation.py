@@ -187,6 +187,8 @@ def ablation_sections(studies: Sequence[StudyData], campaigns: Sequence[Campaign
     if not ablations:
         return []
     cells, scenarios, conditions = _cells(ablations, {c.cid: c for c in campaigns})
+    order = [*TABLE_II_SCENARIOS, "noise", "high_com"]
+    scenarios.sort(key=lambda s: order.index(s) if s in order else len(order))
     lines = ["## Why our Table II differs from the paper's (ablation)", "",
              "Each cell: ours vs the standard QP, successes of the paired trials, exact McNemar "
              "p. `ours` = our defaults; `paper` = every condition of the paper at once; the "
