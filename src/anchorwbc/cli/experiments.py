@@ -78,7 +78,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         if args.bisect is not None:
             lo, hi = _bracket(args.bisect)
-            tol = args.tol if args.tol is not None else (hi - lo) / 64
+            tol = args.tol if args.tol is not None else abs(hi - lo) / 64
             results = run_bisection(args.scenario, args.param, lo, hi, tol, controllers,
                                     args.trials, args.seed, args.db, layers, workers,
                                     args.backend, progress=not args.no_progress)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
-from anchorwbc.config import Layer
+from anchorwbc.config import ConfigError, Layer
 from anchorwbc.experiments.campaign import (
     campaign_config,
     campaign_meta,
@@ -70,6 +70,23 @@ def condition_layers(condition: str, controllers: Sequence[str],
     return [*layers, condition_layer([condition], controllers, chosen_robot(layers))]
 
 
+def _check_conditions(conditions: Sequence[str]) -> None:
+    """Every condition is ``ours`` or a named preset, and none is repeated."""
+    import difflib  # noqa: PLC0415
+
+    from anchorwbc.conditions import CONDITIONS  # noqa: PLC0415
+
+    known = [OURS_CONDITION, *CONDITIONS]
+    for name in conditions:
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ConfigError(f"--conditions: unknown condition {name!r}{hint}; choose from "
+                              f"{', '.join(known)}")
+    if len(set(conditions)) != len(conditions) or not conditions:
+        raise ConfigError(f"--conditions {','.join(conditions)}: empty or repeated")
+
+
 @dataclass
 class AblationSummary:
     """Per (scenario, condition): the campaign id and ``{controller: (successes, n)}``."""
@@ -103,6 +120,7 @@ def run_ablation(trials: Mapping[str, int], conditions: Sequence[str] | None = N
     stream = stream if stream is not None else sys.stderr
     controllers = tuple(controllers)
     conditions = list(conditions) if conditions is not None else ablation_conditions()
+    _check_conditions(conditions)
     for scenario, n in trials.items():
         validate_request(scenario, n, controllers, workers, backend)
     trees = {(s, c): campaign_tree(s, controllers, condition_layers(c, controllers, layers))
