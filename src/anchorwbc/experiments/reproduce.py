@@ -87,17 +87,17 @@ QUICK_PLAN = tuple(
 )
 
 #: Wall time of one trial of one controller [s] on the 2-core dev machine with 2 workers
-#: running concurrently (mean per-trial wall times of a full run, rounded up; pool start-up
-#: not included). Used for the estimate unless the result file already holds at least
-#: ``MIN_MEASURED_ROWS`` measured trials of the scenario.
+#: running concurrently (mean per-trial wall times of the full run of 2026-12-15, rounded
+#: up; pool start-up not included). Used for the estimate unless the result file already
+#: holds at least ``MIN_MEASURED_ROWS`` measured trials of the scenario.
 SECONDS_PER_TRIAL = {
-    "stand": 3.5,
-    "stand_push": 3.5,
-    "high_com": 3.5,
-    "noise": 4.0,
-    "push": 2.8,
-    "model_error": 2.2,
-    "terrain": 8.2,
+    "stand": 1.0,
+    "stand_push": 1.0,
+    "high_com": 1.0,
+    "noise": 1.4,
+    "push": 1.4,
+    "model_error": 1.0,
+    "terrain": 2.4,
 }
 MIN_MEASURED_ROWS = 4
 POOL_STARTUP_S = 3.0  # spawning workers and importing MuJoCo, per campaign

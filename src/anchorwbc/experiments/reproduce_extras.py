@@ -78,9 +78,10 @@ BISECTIONS = (BisectionPlan("stand_push", "scenario.force", 0.0, 4000.0, 31.25, 
 ABLATION_TRIALS = {"push": 10, "terrain": 5, "model_error": 10, "noise": 6, "high_com": 4}
 QUICK_ABLATION_TRIALS = {"push": 1, "terrain": 1, "model_error": 1, "noise": 1, "high_com": 1}
 
-#: Wall seconds per run with 2 workers (measured: see README "How long it takes").
-_RUN_S = {"push": 1.6, "terrain": 3.0, "model_error": 1.6, "noise": 1.6, "high_com": 1.6,
-          "stand_push": 1.0}
+#: Wall seconds per run with 2 workers running concurrently (means of the full run of
+#: 2026-12-15); the bisection's probes run one at a time in this process.
+_RUN_S = {"push": 0.8, "terrain": 2.1, "model_error": 0.8, "noise": 1.3, "high_com": 1.0,
+          "stand_push": 0.6}
 
 
 def _n_conditions() -> int:
@@ -91,18 +92,21 @@ def _n_conditions() -> int:
 
 def estimate_extras_seconds(quick: bool, workers: int) -> float:
     """Expected wall time of the margins and the ablation from nothing recorded [s]."""
-    runs = 0.0
+    parallel = float(max(1, min(workers, 2)))
+    pooled = 0.0  # run-seconds of the pooled campaigns
     for sw in SWEEPS:
         n, values = (sw.quick_trials, sw.quick_values) if quick else (sw.trials, sw.values)
-        runs += n * len(values) * len(MARGIN_CONTROLLERS) * _RUN_S[sw.scenario]
+        pooled += n * len(values) * len(MARGIN_CONTROLLERS) * _RUN_S[sw.scenario]
+    trials = QUICK_ABLATION_TRIALS if quick else ABLATION_TRIALS
+    pooled += sum(n * _RUN_S[s] for s, n in trials.items()) * len(MARGIN_CONTROLLERS) \
+        * _n_conditions()
+    sequential = 0.0  # the bisections' probes
     for bi in BISECTIONS:
         tol = bi.quick_tol if quick else bi.tol
         probes = 2 + max(0, int((bi.hi - bi.lo) / tol).bit_length())
-        runs += probes * len(bi.directions) * len(BISECTION_CONTROLLERS) * _RUN_S[bi.scenario]
-    trials = QUICK_ABLATION_TRIALS if quick else ABLATION_TRIALS
-    runs += sum(n * _RUN_S[s] for s, n in trials.items()) * len(MARGIN_CONTROLLERS) \
-        * _n_conditions()
-    return runs * 2.0 / max(1, min(workers, 2))
+        sequential += (probes * len(bi.directions) * len(BISECTION_CONTROLLERS)
+                       * _RUN_S[bi.scenario])
+    return pooled / parallel + sequential
 
 
 def run_extras(db: Path, quick: bool, seed: int, workers: int, backend: str,
