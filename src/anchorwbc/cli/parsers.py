@@ -41,6 +41,20 @@ def _add_backend_options(p: argparse.ArgumentParser, workers: int) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
 
 
+def _add_campaign_options(p: argparse.ArgumentParser, keep_errors: bool = True) -> None:
+    """Controllers, seed and result file of a campaign-like command, then the tree options,
+    ``--keep-errors`` and the backend (one worker by default)."""
+    p.add_argument("--controllers", default="proposed,standard",
+                   help="comma-separated controllers (proposed,standard)")
+    p.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
+    p.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
+    add_tree_options(p)
+    if keep_errors:
+        p.add_argument("--keep-errors", action="store_true",
+                       help="keep crashed trials as recorded (default: re-run them)")
+    _add_backend_options(p, workers=1)
+
+
 def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     camp = sub.add_parser("campaign", help="run/resume a paired Monte-Carlo campaign of a "
                                            "Sec. IV scenario into a SQLite result file")
@@ -48,14 +62,7 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
                                        "terrain, model_error, high_com, or one of an installed "
                                        "package (entry points anchorwbc.scenarios)")
     camp.add_argument("--trials", type=int, required=True, help="number of trials")
-    camp.add_argument("--controllers", default="proposed,standard",
-                      help="comma-separated controllers (proposed,standard)")
-    camp.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
-    camp.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
-    add_tree_options(camp)
-    camp.add_argument("--keep-errors", action="store_true",
-                      help="keep crashed trials as recorded (default: re-run them)")
-    _add_backend_options(camp, workers=1)
+    _add_campaign_options(camp)
     camp.set_defaults(func=cmd_campaign, aliases=[])
 
     _add_sweep_parser(sub)
@@ -92,12 +99,7 @@ def _add_experiment_parsers(sub: argparse._SubParsersAction) -> None:
     abl.add_argument("--conditions", default=None,
                      help="comma-separated conditions (default: ours, paper and each factor; "
                           "see `anchorwbc config presets`)")
-    abl.add_argument("--controllers", default="proposed,standard",
-                     help="comma-separated controllers (proposed,standard)")
-    abl.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
-    abl.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
-    add_tree_options(abl)
-    _add_backend_options(abl, workers=1)
+    _add_campaign_options(abl, keep_errors=False)
     abl.set_defaults(func=cmd_ablation)
 
 
@@ -118,14 +120,7 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
                        help="bisection: stop when the bracket is narrower (default (HI-LO)/64)")
     sweep.add_argument("--trials", type=int, required=True,
                        help="trials per value (bisection: per probe; 1 for stand_push)")
-    sweep.add_argument("--controllers", default="proposed,standard",
-                       help="comma-separated controllers (proposed,standard)")
-    sweep.add_argument("--seed", type=int, default=0, help="campaign seed (0)")
-    sweep.add_argument("--db", default="results.sqlite", help="result file (results.sqlite)")
-    add_tree_options(sweep)
-    sweep.add_argument("--keep-errors", action="store_true",
-                       help="keep crashed trials as recorded (default: re-run them)")
-    _add_backend_options(sweep, workers=1)
+    _add_campaign_options(sweep)
     sweep.set_defaults(func=cmd_sweep, aliases=[])
 
 
