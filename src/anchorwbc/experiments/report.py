@@ -163,7 +163,7 @@ def _robot_sections(campaigns: Sequence[CampaignData], db: Path, fig_dir: Path,
     lines += _epsilon_section(primary)
     lines += passivity_sections(primary)  # three controllers, certificate audit
     lines += _figures_section(primary, fig_dir)
-    lines += _campaigns_section(campaigns, primary, db)
+    lines += _campaigns_section(campaigns, primary, db, in_study)
     return lines
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping, Sequence, Set
 from pathlib import Path
 
 from .report_data import CampaignData, _scenario_cfg
@@ -12,14 +12,14 @@ from .store import canonical_json
 
 
 def _campaigns_section(campaigns: Sequence[CampaignData], primary: Mapping[str, CampaignData],
-                       db: Path) -> list[str]:
+                       db: Path, in_study: Set[str] = frozenset()) -> list[str]:
     lines = ["## Campaigns", "", f"Database: `{db}` ({len(campaigns)} campaigns).", ""]
     missing = [s for s in SCENARIO_ORDER if s not in primary]
     if missing:
         lines += [f"Scenarios {NOT_RUN}: " + ", ".join(f"`{s}`" for s in missing) + ".", ""]
     ordered = sorted(campaigns, key=lambda c: (_scenario_rank(c.scenario), c.info["created_utc"]))
     for camp in ordered:
-        lines += _campaign_block(camp, primary.get(camp.scenario) is camp)
+        lines += _campaign_block(camp, primary.get(camp.scenario) is camp, camp.cid in in_study)
     return lines
 
 
@@ -27,10 +27,15 @@ def _scenario_rank(name: str) -> int:
     return SCENARIO_ORDER.index(name) if name in SCENARIO_ORDER else len(SCENARIO_ORDER)
 
 
-def _campaign_block(camp: CampaignData, is_primary: bool) -> list[str]:
+def _campaign_block(camp: CampaignData, is_primary: bool, in_study: bool = False) -> list[str]:
     info = camp.info
-    role = "reported" if is_primary else "not in the tables: another campaign of this " \
-        "scenario has more finished trials; `anchorwbc report --campaign " + camp.cid + "`"
+    if in_study:
+        role = "a point of a sweep, bisection or ablation: see those sections"
+    elif is_primary:
+        role = "reported"
+    else:
+        role = ("not in the tables: another campaign of this scenario has more finished "
+                "trials; `anchorwbc report --campaign " + camp.cid + "`")
     versions = info.get("versions_json") or {}
     machine = info.get("machine_json") or {}
     lines = [
