@@ -39,6 +39,7 @@ __all__ = [
     "ABLATION_CONTROLLERS",
     "ABLATION_SCENARIOS",
     "OURS_CONDITION",
+    "PAPER_CONDITION",
     "AblationSummary",
     "ablation_conditions",
     "condition_layers",
@@ -50,13 +51,15 @@ ABLATION_SCENARIOS = ("push", "terrain", "model_error", "noise", "high_com")
 ABLATION_CONTROLLERS = ("proposed", "standard")
 #: The label of our defaults (no condition preset).
 OURS_CONDITION = "ours"
+#: The label of all of the paper's conditions at once.
+PAPER_CONDITION = "paper"
 
 
 def ablation_conditions() -> list[str]:
     """``ours``, ``paper`` (all factors), then each factor alone (:data:`PAPER_FACTORS`)."""
     from anchorwbc.conditions import PAPER_FACTORS  # noqa: PLC0415
 
-    return [OURS_CONDITION, "paper", *PAPER_FACTORS]
+    return [OURS_CONDITION, PAPER_CONDITION, *PAPER_FACTORS]
 
 
 def condition_layers(condition: str, controllers: Sequence[str],
@@ -144,8 +147,7 @@ def run_ablation(trials: Mapping[str, int], conditions: Sequence[str] | None = N
     finally:  # a point exists as soon as its campaign is registered
         with ResultStore(db) as store:
             for sid, _, condition, cid in points:
-                if store.campaign(cid) is not None:
-                    store.add_study_point(sid, condition, condition, cid)
+                store.add_registered_points(sid, [(condition, condition, cid)])
     for (_, scenario, condition, _), result in zip(points, results, strict=True):
         print(f"[{condition}] " + format_summary(scenario, result, db), file=stream)
         summary.cells[(scenario, condition)] = (result.campaign_id, result.counts)

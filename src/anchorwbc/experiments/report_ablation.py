@@ -21,6 +21,7 @@ from collections.abc import Mapping, Sequence
 
 from scipy.stats import binomtest
 
+from .ablation import OURS_CONDITION, PAPER_CONDITION
 from .report_data import CampaignData
 from .report_format import _table, fmt_p
 from .report_paper import OURS, PAPER_TABLE_I, PAPER_TABLE_II, STANDARD, TABLE_II_SCENARIOS
@@ -29,8 +30,6 @@ from .stats import mcnemar_exact, paired_counts
 
 __all__ = ["ablation_sections", "holm", "sign_test_of_gap"]
 
-OURS_CONDITION = "ours"
-PAPER_CONDITION = "paper"
 
 
 def holm(p_values: Sequence[float]) -> list[float]:

@@ -66,13 +66,14 @@ def _sweep_points(study: StudyData, camps: Mapping[str, CampaignData]
     """(value, campaign) of a sweep, sorted by value (numbers) or in insertion order."""
     points = [(p["value_json"], camps[p["campaign_id"]]) for p in study.points
               if p["campaign_id"] in camps]
-    if all(isinstance(v, int | float) and not isinstance(v, bool) for v, _ in points):
+    if _numeric(points):
         points.sort(key=lambda vc: float(vc[0]))
     return points
 
 
-def _label(value: Any) -> str:
-    return f"{value:g}" if isinstance(value, float) else str(value)
+def _numeric(points: Sequence[tuple[Any, CampaignData]]) -> bool:
+    """Every value of the points is a number (then there is a curve and a margin)."""
+    return all(isinstance(v, int | float) and not isinstance(v, bool) for v, _ in points)
 
 
 def _sweep_table(study: StudyData, points: Sequence[tuple[Any, CampaignData]]) -> list[str]:
@@ -80,9 +81,10 @@ def _sweep_table(study: StudyData, points: Sequence[tuple[Any, CampaignData]]) -
     header = [study.info["param"], *(f"{c} (95 % CI)" for c in names)]
     if len(names) >= 2:
         header.append(f"McNemar p {names[0]} vs {names[1]}")
+    labels = {p["campaign_id"]: p["label"] for p in study.points}  # as the sweep wrote them
     rows = []
-    for value, camp in points:
-        row = [_label(value)]
+    for _, camp in points:
+        row = [labels[camp.cid]]
         outcomes = {c: camp.outcomes(c) for c in names}
         for c in names:
             k, n = sum(outcomes[c].values()), len(outcomes[c])
@@ -97,7 +99,7 @@ def _sweep_table(study: StudyData, points: Sequence[tuple[Any, CampaignData]]) -
 
 
 def _margins(study: StudyData, points: Sequence[tuple[Any, CampaignData]]) -> list[str]:
-    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v, _ in points):
+    if not _numeric(points):
         return []
     rows = []
     for c in study.controllers:
@@ -117,8 +119,7 @@ def _sweep_figure(study: StudyData, points: Sequence[tuple[Any, CampaignData]],
                   path: Path) -> Path | None:
     from .report_figures import _pyplot  # noqa: PLC0415
 
-    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v, _ in points)
-    if not points or not numeric:
+    if not points or not _numeric(points):
         return None
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.4))

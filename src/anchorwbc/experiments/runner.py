@@ -148,10 +148,13 @@ class _Recorder:
         self._reporter = reporter
         self._on_result = on_result
         self.ran = 0
+        self.ran_by: dict[str, int] = {}  # campaign id -> trials recorded by this run
 
     def __call__(self, row: dict[str, Any]) -> None:
         self._store.record_trial(row)
         self.ran += 1
+        cid = str(row["campaign_id"])
+        self.ran_by[cid] = self.ran_by.get(cid, 0) + 1
         self._reporter.update(
             row["controller"], bool(row["success"]), error=row.get("error") is not None
         )
@@ -396,12 +399,10 @@ def run_campaigns(
     for meta, all_specs, todo in plans:
         keys = {spec.key for spec in all_specs}
         counts, errors = _counts(store, meta.campaign_id, keys, meta.controllers)
-        ran = len(keys & store.done_keys(meta.campaign_id)) - (len(all_specs) - len(todo))
         summaries.append(CampaignSummary(
             campaign_id=meta.campaign_id, total=len(all_specs),
-            skipped=len(all_specs) - len(todo),
-            ran=max(ran, 0) if len(plans) > 1 else recorder.ran, errors=errors,
-            interrupted=interrupted, wall_time_s=wall, counts=counts))
+            skipped=len(all_specs) - len(todo), ran=recorder.ran_by.get(meta.campaign_id, 0),
+            errors=errors, interrupted=interrupted, wall_time_s=wall, counts=counts))
     if interrupted:
         reporter.message(f"interrupted: {recorder.ran} trials recorded this run; re-run to resume")
         unfinished = [s for s in summaries if s.skipped + s.ran < s.total] or summaries

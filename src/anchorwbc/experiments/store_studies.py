@@ -15,7 +15,7 @@ import contextlib
 import hashlib
 import json
 import sqlite3
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from .store_json import CAMPAIGN_ID_LENGTH, canonical_json, utc_now
@@ -60,6 +60,15 @@ class StoreStudies:
                 "INSERT OR IGNORE INTO study_points (study_id, label, value_json, campaign_id, "
                 "position) VALUES (?, ?, ?, ?, ?)",
                 (sid, label, canonical_json(value), campaign_id, int(count)))
+
+    def add_registered_points(self, sid: str,
+                              points: Sequence[tuple[str, Any, str]]) -> None:
+        """Add the points ``(label, value, campaign_id)`` whose campaigns are registered
+        (an interrupted run may not have registered them all)."""
+        for label, value, cid in points:
+            if self._conn.execute("SELECT 1 FROM campaigns WHERE campaign_id = ?",
+                                  (cid,)).fetchone() is not None:
+                self.add_study_point(sid, label, value, cid)
 
     def studies(self, kind: str | None = None) -> list[dict[str, Any]]:
         """Studies (oldest first), config decoded; [] for a store older than version 3."""

@@ -154,22 +154,15 @@ def run_sweep(scenario: str, param: str, values: Sequence[Any], trials: int,
         results = run_scenario_campaigns(requests, seed, workers, backend, db, ray_address,
                                          progress, retry_errors)
     finally:  # the points exist as soon as their campaigns are registered
-        _add_points(db, sid, [(_label(v), v, cid) for v, cid in zip(values, ids, strict=True)])
+        with ResultStore(db) as store:
+            store.add_registered_points(
+                sid, [(_label(v), v, cid) for v, cid in zip(values, ids, strict=True)])
     summary = SweepSummary(sid, scenario, path)
     for value, result in zip(values, results, strict=True):
         print(format_summary(scenario, result, db), file=stream)
         summary.points.append((value, result.campaign_id, result.counts))
         summary.errors += result.errors
     return summary
-
-
-def _add_points(db: str | Path, sid: str, points: Sequence[tuple[str, Any, str]]) -> None:
-    """Add the points whose campaigns are registered (an interrupted run may not have
-    registered them all)."""
-    with ResultStore(db) as store:
-        for label, value, cid in points:
-            if store.campaign(cid) is not None:
-                store.add_study_point(sid, label, value, cid)
 
 
 @dataclass
