@@ -47,9 +47,10 @@ def test_short_bench_has_documented_shape(short_result):
         assert entry["steps"] == 300 and not entry["fell"]
         assert 0.0 < entry["glue_fraction"] < 1.0
         counts = entry["warm_start"]  # every solve of the run, warm-up included
-        assert set(counts) == {"warm_hits", "corrected", "cold_solves", "skipped"}
+        assert set(counts) == {"warm_hits", "corrected", "cold_solves", "skipped", "refined"}
         assert counts["warm_hits"] + counts["corrected"] + counts["cold_solves"] >= entry["steps"]
         assert counts["cold_solves"] >= 1 and counts["skipped"] <= counts["cold_solves"]
+        assert counts["refined"] <= counts["warm_hits"] + counts["corrected"]
         assert 0.0 < entry["compiled_share"]["share"] < 1.0
     noisy = result["noisy"]  # the same controllers under Table I's level-3 noise
     assert noisy["level"] == 3 and noisy["sigmas_mm_deg_mm_s"] == list(bench.NOISE_LEVELS[3])

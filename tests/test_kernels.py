@@ -123,7 +123,7 @@ def test_woodbury_equals_numpy():
     """The compiled Woodbury factor (NumPy's BLAS and SciPy's LAPACK called from the kernel,
     :mod:`anchorwbc.kernels.blas`) against the NumPy form's factor."""
     from anchorwbc.kernels import blas
-    from anchorwbc.qp.active_set import _InverseHessian
+    from anchorwbc.qp.range_space import InverseHessian
     from anchorwbc.qp.solver import QPProblem
 
     if not blas.AVAILABLE:
@@ -135,7 +135,7 @@ def test_woodbury_equals_numpy():
         p.h_diag[:] = rng.uniform(0.1, 2.0, n)
         p.g[:] = rng.standard_normal(n)
         ok, dinv, qt, qg = kkt.woodbury(p.h_rows, p.h_diag, p.g)
-        ref = _InverseHessian(p)
+        ref = InverseHessian(p)
         assert ok and ref.ok
         assert _close(dinv, ref.dinv) and _close(qt.T, ref.q) and _close(qg, ref.qg)
 
@@ -251,19 +251,19 @@ def recorded_problems(recorded):
 
 def test_warm_start_kernels_equal_numpy_on_recorded_qps(recorded_problems):
     """woodbury and candidate (the whole range-space solve and KKT verdict) against the
-    NumPy form (_InverseHessian, Schur system by LAPACK, kkt_verdict_numpy) on the QPs of
+    NumPy form (InverseHessian, Schur system by LAPACK, kkt_verdict_numpy) on the QPs of
     the recorded walk: 1e-12 relative."""
     from scipy.linalg import lapack
 
     from anchorwbc.kernels import blas
-    from anchorwbc.qp.active_set import _InverseHessian
+    from anchorwbc.qp.range_space import InverseHessian
 
     if not blas.AVAILABLE:
         pytest.skip("NumPy's bundled OpenBLAS not found")
     tols = (1e-6, 1e-8, 1e-9, 1e-9)
     for p, ws in recorded_problems:
         ok, dinv, qt, qg = kkt.woodbury(p.h_rows, p.h_diag, p.g)
-        ref = _InverseHessian(p)
+        ref = InverseHessian(p)
         assert ok and ref.ok
         assert _close(qt.T, ref.q) and _close(qg, ref.qg) and _close(dinv, ref.dinv)
         stack, limits = p.stacked()

@@ -53,13 +53,14 @@ def check_targets(result: dict) -> dict:
 
 
 def _warm_start_line(counts: dict[str, int]) -> list[str]:
-    total = sum(counts.values())
-    if not total:
+    solves = sum(counts.get(k, 0) for k in ("warm_hits", "corrected", "cold_solves"))
+    if not solves:
         return []
-    solves = total - counts.get("skipped", 0)  # skipped ones are among the cold solves
     return [f"  QP solves: {counts.get('warm_hits', 0)} from the previous active set, "
-            f"{counts.get('corrected', 0)} after corrections, {counts.get('cold_solves', 0)} "
-            f"cold ({100.0 * counts.get('cold_solves', 0) / solves:.1f} %; "
+            f"{counts.get('corrected', 0)} after corrections "
+            f"({counts.get('refined', 0)} of both after one refinement step), "
+            f"{counts.get('cold_solves', 0)} cold "
+            f"({100.0 * counts.get('cold_solves', 0) / solves:.1f} %; "
             f"{counts.get('skipped', 0)} without a warm attempt)"]
 
 

@@ -131,9 +131,11 @@ class WholeBodyController(BaseController):
         return {}
 
     def counters(self) -> dict[str, int]:
-        """The warm-started solver's counts (warm hits, corrected, cold) and QP failures."""
+        """The warm-started solver's counts (warm hits, corrected, cold, skipped, and
+        refined: accepted after one refinement step, counted among the first two)."""
         return {"warm_hits": self.solver.warm_hits, "corrected": self.solver.corrected,
-                "cold_solves": self.solver.cold_solves, "skipped": self.solver.skipped}
+                "cold_solves": self.solver.cold_solves, "skipped": self.solver.skipped,
+                "refined": self.solver.refined}
 
     # -- shared ---------------------------------------------------------------------------
     def qp_for(self, stance: tuple[str, ...]) -> WholeBodyQP:

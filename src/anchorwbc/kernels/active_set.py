@@ -7,8 +7,8 @@ H⁻¹ = D⁻¹ − QᵀQ; for the working set W (rows A_W, limits b_W) the Schu
 S ν = −b_W − A_W H⁻¹ g with S = A_W H⁻¹ A_Wᵀ gives ν, then y = g + A_Wᵀν and
 x = −H⁻¹ y, then the KKT verdict below.  Their products go through NumPy's own BLAS and
 SciPy's own LAPACK with NumPy's call conventions (:mod:`anchorwbc.kernels.blas`), so they
-are bit-identical to the NumPy form in :class:`anchorwbc.qp.active_set.ActiveSetWarmStart`
-(``_InverseHessian`` and ``_warm``).
+are bit-identical to the NumPy form (:class:`anchorwbc.qp.range_space.InverseHessian` and
+:class:`anchorwbc.qp.active_set.ActiveSetWarmStart`'s ``_warm``).
 
 For a candidate (x, ν) of the working set W (indices ``index`` into the stack
 [bounds; rows] with their ``sign``: 0 for equality rows, ±1 for an active upper/lower

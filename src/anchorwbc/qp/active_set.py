@@ -28,6 +28,22 @@ most ``max_corrections`` times, and then the full problem is solved cold by the 
 solver, whose multipliers (or, without them, the rows found at their bounds) seed the next
 step.  ``ActiveSetWarmStart(inner, enabled=False)`` always solves cold.
 
+Refinement.  A candidate can be right in its working set and still fail only on accuracy:
+the stationarity residual ‖Hx + g + A_Wᵀν‖∞ of the range-space solve is a rounding error
+amplified by the conditioning of S (cond S ≈ 3.5e5 for the standard controller's 12 equality
+rows) and lands near its tolerance 1e-9 (1 + ‖g + A_Wᵀν‖∞).  On the standard controller's
+clean walk that was 207 of its 222 cold solves in 6500 steps.  Such a candidate gets one step
+of iterative refinement of the KKT system (:meth:`ActiveSetWarmStart._refine`): with the
+residuals r₁ = Hx + g + A_Wᵀν and r₂ = A_W x − b_W computed from H itself,
+
+    S δν = r₂ − A_W H⁻¹ r₁,     δx = −H⁻¹ (r₁ + A_Wᵀ δν),
+
+and (x + δx, ν + δν) is verified again against the full problem, by the same KKT
+conditions and tolerances; only if it fails is the problem solved cold.  One step takes the
+stationarity residual from about its tolerance to below 1e-5 of it, and the refined x lies
+within 6e-11 (relative to 1 + ‖x‖∞) of DAQP's (5.8e-11 at most, median 1.7e-11, against
+2.2e-10 / 7.2e-11 before refinement: ``scripts/warm_refinement.py``).
+
 Noisy states.  Under the paper's Table I estimation noise the QP changes so much from one
 step to the next (a fresh velocity error each step moves the interface terms of (8) by
 ≈ 100 N) that the previous working set is almost never right: the warm attempt, its
@@ -55,9 +71,10 @@ from scipy.linalg import lapack
 from anchorwbc import kernels
 from anchorwbc.kernels import active_set as _kkt
 from anchorwbc.kernels import blas as _blas
+from anchorwbc.qp.range_space import InverseHessian, refine, stationarity
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
 
-_dpotrf, _dposv, _dtrtrs = lapack.dpotrf, lapack.dposv, lapack.dtrtrs
+_dposv = lapack.dposv
 
 
 class _WorkingSet:
@@ -88,50 +105,6 @@ class _WorkingSet:
         return np.array_equal(self.index, other.index) and np.array_equal(self.side, other.side)
 
 
-class _InverseHessian:
-    """Applies H⁻¹ of a problem.
-
-    Structured H = D + RᵀR (D ≻ 0 diagonal): H⁻¹ = D⁻¹ − QᵀQ with Q = L_K⁻¹ R D⁻¹ and
-    L_K the Cholesky factor of K = I + R D⁻¹ Rᵀ (r × r, Woodbury).  Dense H = L Lᵀ: H⁻¹ =
-    L⁻ᵀL⁻¹."""
-
-    def __init__(self, p: QPProblem) -> None:
-        self.structured = p.structured and bool(p.h_diag.min() > 0.0)
-        g = p.g
-        if self.structured:
-            self.dinv = 1.0 / p.h_diag
-            r = p.h_rows
-            rd = r * self.dinv  # R D⁻¹ (r, n)
-            cap = rd.dot(r.T)
-            cap.flat[:: cap.shape[0] + 1] += 1.0  # K = I + R D⁻¹ Rᵀ
-            lk, info = _dpotrf(cap, lower=1)
-            if info == 0:
-                self.q = _dtrtrs(lk, rd, lower=1)[0]
-                self.qg = self.q.dot(g)
-        else:
-            self.chol, info = _dpotrf(p.hessian(), lower=1)
-            if info == 0:
-                self.w = _dtrtrs(self.chol, g, lower=1)[0]  # L⁻¹ g
-        self.ok = info == 0
-
-    def quad(self, a: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(A H⁻¹ Aᵀ, A H⁻¹ g)."""
-        if self.structured:
-            ad = a * self.dinv
-            qa = self.q.dot(a.T)  # (r, k)
-            qat = qa.T
-            return ad.dot(a.T) - qat.dot(qa), ad.dot(g) - qat.dot(self.qg)
-        y = self.y = _dtrtrs(self.chol, a.T, lower=1)[0]  # L⁻¹ Aᵀ
-        yt = y.T
-        return yt.dot(y), yt.dot(self.w)
-
-    def solution(self, y: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """x = −H⁻¹ y for y = g + Aᵀν (after :meth:`quad` of the same A)."""
-        if self.structured:
-            return self.q.T.dot(self.q.dot(y)) - self.dinv * y
-        return _dtrtrs(self.chol, -(self.w + self.y.dot(nu)), lower=1, trans=1)[0]
-
-
 class ActiveSetWarmStart:
     """Wraps ``inner`` with the verified active-set warm start (see the module docstring).
 
@@ -156,11 +129,13 @@ class ActiveSetWarmStart:
         self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
         self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
         # counters: solves accepted from the previous set, after corrections, and cold
-        # (of which ``skipped`` without a warm attempt, see the module docstring)
+        # (of which ``skipped`` without a warm attempt, see the module docstring); a solve
+        # accepted after refinement counts in ``refined`` as well as in the first two
         self.warm_hits = 0
         self.corrected = 0
         self.cold_solves = 0
         self.skipped = 0
+        self.refined = 0  # accepted after one refinement step (module docstring)
 
     def reset(self) -> None:
         self._sets.clear()
@@ -219,7 +194,7 @@ class ActiveSetWarmStart:
     def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
         if kernels.ENABLED and _kernel_fits(p, ws):
             return self._warm_compiled(p, ws)
-        hinv = _InverseHessian(p)
+        hinv = InverseHessian(p)
         if not hinv.ok:
             return None
         stack, limits = p.stacked()
@@ -233,23 +208,60 @@ class ActiveSetWarmStart:
                 b = flat[ws.limit]
             a = stack[ws.index]
             s, ahg = hinv.quad(a, g)
-            _, nu, info = _dposv(s, -b - ahg, lower=1)
+            chol, nu, info = _dposv(s, -b - ahg, lower=1)
             if info != 0:
                 return None
             y = g + a.T.dot(nu)
             x = hinv.solution(y, nu)
             verdict = self._verify(p, stack, limits, x, y, b, nu, ws)
-            if verdict is None:
-                self._sets[id(p)] = ws
-                if k == 0:
-                    self.warm_hits += 1
-                else:
-                    self.corrected += 1
-                return x
-            if verdict.same_as(ws):
-                return None  # not accurate enough on this set: solve cold
-            ws = verdict
+            if verdict is not None and verdict.same_as(ws):
+                # right set, not accurate enough: refine once, else solve cold
+                x = self._refine(p, hinv, a, b, chol, x, y, nu, ws)
+                if x is None:
+                    return None
+                self.refined += 1
+            elif verdict is not None:
+                ws = verdict
+                continue
+            self._sets[id(p)] = ws
+            if k == 0:
+                self.warm_hits += 1
+            else:
+                self.corrected += 1
+            return x
         return None
+
+    def _refine(self, p: QPProblem, hinv: InverseHessian, a: np.ndarray, b: np.ndarray,
+                chol: np.ndarray, x: np.ndarray, y: np.ndarray, nu: np.ndarray,
+                ws: _WorkingSet) -> np.ndarray | None:
+        """One step of iterative refinement of the candidate (x, ν) on the working set
+        (module docstring): the refined x when it passes the KKT verification, else None.
+        ``chol``: the lower Cholesky factor of S = A_W H⁻¹ A_Wᵀ from the candidate's solve;
+        ``y`` = g + A_Wᵀ ν."""
+        step = refine(p, hinv, a, b, chol, x, y, nu)
+        if step is None:
+            return None
+        x, nu, y = step
+        stack, limits = p.stacked()
+        return x if self._verify(p, stack, limits, x, y, b, nu, ws) is None else None
+
+    def _candidate_refined(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        """The NumPy candidate of one working set, refined once and verified (the compiled
+        path's fallback when its own candidate failed only on accuracy); None if it fails."""
+        hinv = InverseHessian(p)
+        if not hinv.ok:
+            return None
+        stack, limits = p.stacked()
+        b = limits.reshape(-1)[ws.limit]
+        if not np.isfinite(b).all():
+            return None
+        a = stack[ws.index]
+        s, ahg = hinv.quad(a, p.g)
+        chol, nu, info = _dposv(s, -b - ahg, lower=1)
+        if info != 0:
+            return None
+        y = p.g + a.T.dot(nu)
+        return self._refine(p, hinv, a, b, chol, hinv.solution(y, nu), y, nu, ws)
 
     def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
         """:meth:`_warm` for the structured Hessian by the kernels
@@ -286,8 +298,17 @@ class ActiveSetWarmStart:
                                       size)
             else:
                 verdict = _WorkingSet(ws.index[:ws.neq], active, side, size)
-            if verdict.same_as(ws):
-                return None
+            if verdict.same_as(ws):  # right set, not accurate enough: refine once
+                x = self._candidate_refined(p, ws)
+                if x is None:
+                    return None
+                self.refined += 1
+                self._sets[id(p)] = ws
+                if k == 0:
+                    self.warm_hits += 1
+                else:
+                    self.corrected += 1
+                return x
             ws = verdict
         return None
 
@@ -301,10 +322,7 @@ class ActiveSetWarmStart:
         checks are :func:`anchorwbc.kernels.active_set.kkt_verdict` (or its NumPy form)."""
         z = stack.dot(x)
         lower, upper = limits
-        if p.structured:  # stationarity H x + g + Aᵀν = H x + y = 0
-            stat = p.h_diag * x + p.h_rows.T.dot(p.h_rows.dot(x)) + y
-        else:
-            stat = p.H.dot(x) + y
+        stat = stationarity(p, x, y)
         verdict = _kkt.kkt_verdict if kernels.ENABLED else _kkt.kkt_verdict_numpy
         ok, active, side = verdict(z, lower, upper, ws.index, ws.sign, ws.side, nu, b, stat,
                                    y, self.tol, self.residual_rtol, self.dual_rtol,
