@@ -39,10 +39,11 @@ residuals r₁ = Hx + g + A_Wᵀν and r₂ = A_W x − b_W computed from H itse
     S δν = r₂ − A_W H⁻¹ r₁,     δx = −H⁻¹ (r₁ + A_Wᵀ δν),
 
 and (x + δx, ν + δν) is verified again against the full problem, by the same KKT
-conditions and tolerances; only if it fails is the problem solved cold.  One step takes the
-stationarity residual from about its tolerance to below 1e-5 of it, and the refined x lies
-within 6e-11 (relative to 1 + ‖x‖∞) of DAQP's (5.8e-11 at most, median 1.7e-11, against
-2.2e-10 / 7.2e-11 before refinement: ``scripts/warm_refinement.py``).
+conditions and tolerances; only if it fails is the problem solved cold.  On that walk one
+step took the stationarity residual from 1.2 times its tolerance (median; 2.3 at most) to
+below 4e-6 of it, all 216 refined candidates were accepted (cold solves 222 → 15), and the
+refined x lies within 4.4e-11 of DAQP's cold answer (relative to 1 + ‖x‖∞; median 1.8e-11,
+against 7.6e-11 and at most 4.1e-10 unrefined): ``scripts/warm_refinement.py``.
 
 Noisy states.  Under the paper's Table I estimation noise the QP changes so much from one
 step to the next (a fresh velocity error each step moves the interface terms of (8) by
