@@ -13,6 +13,7 @@ import subprocess
 import time
 
 import numpy as np
+import psutil
 import pytest
 
 pytest.importorskip("cyclonedds", reason="the runtime commands need the [runtime] extra "
@@ -99,12 +100,16 @@ def test_killed_controller_puts_the_robot_in_damping_and_leaves_no_process(tmp_p
     # a 50 ms watchdog: a loaded machine's own hiccups (up to ~20 ms seen) do not trip it
     # before the kill (damping holds once entered)
     flags = [f for f in realtime_flags() if f not in ("--timeout", "0.1")]
-    proc, out = _loopback(procs, tmp_path, "--seconds", "8", "--timeout", "0.05", *flags)
+    pinned = any(f.startswith("runtime.serve_cpu") for f in flags)
+    keep = ["--set", "runtime.keep_awake=true"] if pinned else []  # a keeper per process
+    proc, out = _loopback(procs, tmp_path, "--seconds", "8", "--timeout", "0.05", *flags, *keep)
     wait_for_line(proc, "armed")
     time.sleep(1.0)  # mid-walk
     children = {p: " ".join(psutil_cmdline(p)) for p in procs.descendants(proc)}
     serve = [p for p, cmd in children.items() if " serve " in f"{cmd} "]
     assert len(serve) == 1, children
+    keepers = _keepers(children)
+    assert len(keepers) == (2 if pinned else 0), children
     killed_at = time.monotonic()
     os.kill(serve[0], signal.SIGKILL)
     _, err = proc.communicate(timeout=120)
@@ -127,9 +132,18 @@ def test_killed_controller_puts_the_robot_in_damping_and_leaves_no_process(tmp_p
     assert alive(children) == [] and alive([proc.pid]) == []
 
 
-def psutil_cmdline(pid):
-    import psutil
+def _keepers(children: dict[int, str]) -> list[int]:
+    """The CPU keepers among ``children`` (pid -> command line), each checked to be
+    SCHED_IDLE with its parent's CPU affinity (:mod:`anchorwbc.runtime.keeper`)."""
+    keepers = [p for p, cmd in children.items() if "PR_SET_PDEATHSIG" in cmd]
+    for pid in keepers:
+        assert os.sched_getscheduler(pid) == os.SCHED_IDLE
+        parent = psutil.Process(pid).ppid()
+        assert os.sched_getaffinity(pid) == os.sched_getaffinity(parent), children
+    return keepers
 
+
+def psutil_cmdline(pid):
     try:
         return psutil.Process(pid).cmdline()
     except psutil.Error:
@@ -141,6 +155,10 @@ def test_killed_robot_ends_the_controller_with_one_line(tmp_path, procs):
     # and served when it is killed
     common = ["--domain", str(private_domain()), "--scenario", "stand", "--seconds", "60",
               "--timeout", "0.5", "--set", "runtime.recover=true"]
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) >= 2:  # pinned (normal scheduler), each with its CPU keeper
+        common += ["--set", f"runtime.robot_cpu={cpus[0]}", "--set",
+                   f"runtime.serve_cpu={cpus[1]}", "--set", "runtime.keep_awake=true"]
     robot = procs.start(command("robot", *common, "--out", str(tmp_path / "r"),
                                 "--no-progress"), stdout=subprocess.DEVNULL,
                         stderr=subprocess.PIPE)
@@ -148,6 +166,8 @@ def test_killed_robot_ends_the_controller_with_one_line(tmp_path, procs):
                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     wait_for_line(robot, "armed")
     time.sleep(1.0)
+    keepers = _keepers({p: " ".join(psutil_cmdline(p)) for p in procs.descendants(robot)})
+    assert len(keepers) == (1 if len(cpus) >= 2 else 0)
     killed_at = time.monotonic()
     robot.kill()
     robot.wait(timeout=30)
@@ -163,6 +183,11 @@ def test_killed_robot_ends_the_controller_with_one_line(tmp_path, procs):
     assert "Traceback" not in err
     figures = read_json(tmp_path / "s" / "serve.json")
     assert figures["steps"] > 0
+    deadline = time.monotonic() + 10
+    while alive(keepers) and time.monotonic() < deadline:  # init reaps an orphan's zombie
+        time.sleep(0.05)
+    assert alive(keepers) == [], "the robot's CPU keeper outlived its SIGKILL"
+    assert figures["process"]["keep_awake"]["ran"] == (len(cpus) >= 2)
 
 
 def test_dropped_commands_are_counted(tmp_path, procs):

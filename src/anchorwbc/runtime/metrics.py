@@ -141,11 +141,27 @@ def format_report(report: dict) -> str:
             f": {spin['found_spinning']} states found spinning, {spin['arrived_before']} "
             f"before, {spin['fallbacks']} waited for after it; mean spin "
             f"{mean:.0f} µs" if mean is not None else ""))
+    keep = [f"{who} {_keeper(figures)}" for who, figures in (("robot", rob), ("controller", ctl))
+            if "keep_awake" in figures.get("process", {})]
+    if keep:
+        lines.append(f"  {'keep awake':27s}" + "; ".join(keep))
     rss = report.get("rss")
     if rss and rss.get("samples"):
         lines.append(f"  RSS [MB]                   robot {_rss(rss['robot'])}; controller "
                      f"{_rss(rss['controller'])} (every {rss['every_s']:g} s)")
     return "\n".join(lines)
+
+
+def _keeper(figures: dict) -> str:
+    """One process's ``keep_awake`` figures (:mod:`anchorwbc.runtime.keeper`) in words."""
+    keep = figures["process"]["keep_awake"]
+    if not keep.get("ran"):
+        return keep["setting"]
+    cpu_s = keep.get("cpu_s")
+    return (f"{keep['setting']} (pid {keep.get('pid')} {keep.get('scheduler')} on CPUs "
+            f"{keep.get('cpus')}"
+            + (f", {cpu_s:.1f} CPU s" if cpu_s is not None else "")
+            + f"; cpu_dma_latency {keep.get('cpu_dma_latency')})")
 
 
 def _s(x: float | None) -> str:

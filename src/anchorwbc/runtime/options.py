@@ -40,7 +40,13 @@ class RuntimeConfig:
     publication to this long after it, pinned only: :mod:`anchorwbc.runtime.poller`; 0,
     the default, waits on DDS),
     ``priority`` (SCHED_FIFO priority of both processes, 0 = the normal scheduler),
-    ``robot_cpu``/``serve_cpu`` (pin a process to a CPU), ``shared_clock`` (the robot's
+    ``robot_cpu``/``serve_cpu`` (pin a process to a CPU), ``keep_awake`` (each pinned
+    process starts a SCHED_IDLE busy loop on its CPU so that the CPU never idles while the
+    process sleeps -- on a VM an idle vCPU halts and the process wakes on cold caches --
+    and holds ``/dev/cpu_dma_latency`` at 0 where it can; off by default because **it
+    keeps each pinned CPU 100 % busy** for the run; ignored, with the reason in the
+    figures, when the process is not pinned or in lock-step: :mod:`anchorwbc.runtime.keeper`),
+    ``shared_clock`` (the robot's
     stamps are this host's CLOCK_MONOTONIC; false for a robot on another computer).
 
     Safety (the simulated robot): ``timeout`` (watchdog: no fresh command for this long ->
@@ -67,6 +73,7 @@ class RuntimeConfig:
     priority: Priority = 0
     robot_cpu: CpuIndex | None = None
     serve_cpu: CpuIndex | None = None
+    keep_awake: bool = False  # off: it burns the pinned CPUs (docs/runtime.md)
     shared_clock: bool = True
     timeout: Positive = 0.010
     damping_kd: NonNegative = 10.0  # N m s/rad

@@ -43,6 +43,7 @@ from anchorwbc.recorder import Recorder
 from anchorwbc.robots.variants import run_robots
 from anchorwbc.runtime.clock import HotPath, Pacer, now_ns, setup_process
 from anchorwbc.runtime.codec import StateEncoder
+from anchorwbc.runtime.keeper import CpuKeeper, keeper_setting, start_keeper
 from anchorwbc.runtime.messages import (
     CMD_STOP,
     ENDED,
@@ -124,6 +125,7 @@ class RobotProcess(EndpointOwner):
         self.endpoint: Endpoint | None = None
         self.pacer = Pacer(self.tick_ns, int(runtime.spin * 1e9))
         self.run_state = RUNNING
+        self.keeper = CpuKeeper(*keeper_setting(runtime, runtime.robot_cpu, "robot_cpu"))
 
     # -- life -------------------------------------------------------------------------
     def run(self) -> int:
@@ -137,6 +139,8 @@ class RobotProcess(EndpointOwner):
             self.endpoint = open_endpoint(rt.domain, (rt.command_topic, LowCmd),
                                           (rt.state_topic, LowState), "robot", "robot",
                                           rt.discovery)
+            # before SCHED_FIFO: the keeper's start-up must not inherit it
+            self.keeper = start_keeper(rt, rt.robot_cpu, "robot_cpu")
             self.process_info = setup_process(rt.priority, rt.robot_cpu)
             state = self.world.state()
             self.encoder.observe(state)
@@ -153,6 +157,7 @@ class RobotProcess(EndpointOwner):
             self.process_info.update(python_threads=hot.threads, gc_collected_after=hot.collected)
             return self._end(state, ended)
         finally:
+            self.keeper.stop()
             stop.restore()
 
     def _standby(self, state: RobotState, stop: StopSignal) -> bool:
@@ -374,7 +379,8 @@ class RobotProcess(EndpointOwner):
             "ticks_late_over_1ms": s.tick_lateness.count_above(1000),
             "recoveries": self.watchdog.recoveries,
             "damping_after_last_command_ms": 1e3 * trips[0].silence_s if trips else None,
-            "timeout_ms": 1e3 * rt.timeout, "process": self.process_info,
+            "timeout_ms": 1e3 * rt.timeout,
+            "process": {**self.process_info, "keep_awake": self.keeper.figures()},
         })
 
 

@@ -37,6 +37,7 @@ from anchorwbc.recorder import Recorder
 from anchorwbc.robots.variants import run_robots
 from anchorwbc.runtime.clock import HotPath, now_ns, setup_process, sleep_until
 from anchorwbc.runtime.codec import PassthroughEstimator
+from anchorwbc.runtime.keeper import CpuKeeper, keeper_setting, start_keeper
 from anchorwbc.runtime.messages import (
     CMD_ACTIVE,
     CMD_STOP,
@@ -107,6 +108,7 @@ class ControllerProcess(EndpointOwner):
         self.started = False  # the controller was reset on the robot's first state
         self.spin_ns, self.spin_why = spin_setting(runtime)
         self.poller: StatePoller | None = None
+        self.keeper = CpuKeeper(*keeper_setting(runtime, runtime.serve_cpu, "serve_cpu"))
 
     def run(self) -> str:
         """Check the topic, wait for the robot, set up, serve; returns how it ended.
@@ -122,6 +124,8 @@ class ControllerProcess(EndpointOwner):
             self.endpoint = open_endpoint(rt.domain, (rt.state_topic, LowState),
                                           (rt.command_topic, LowCmd), "serve", "controller",
                                           rt.discovery)
+            # before SCHED_FIFO: the keeper's start-up must not inherit it
+            self.keeper = start_keeper(rt, rt.serve_cpu, "serve_cpu")
             self.process_info = setup_process(rt.priority, rt.serve_cpu)
             self.poller = StatePoller(self.endpoint, self.spin_ns)
             first = self._first_state(stop)
@@ -139,6 +143,7 @@ class ControllerProcess(EndpointOwner):
             self.process_info.update(python_threads=hot.threads, gc_collected_after=hot.collected)
             return self.end
         finally:
+            self.keeper.stop()
             stop.restore()
 
     def _first_state(self, stop: StopSignal) -> LowState | None:
@@ -294,7 +299,7 @@ class ControllerProcess(EndpointOwner):
             "run_meta": self.controller.run_meta() if self.started else {},
             "start_com": side.start_com if side else None,
             "target": side.target if side is not None and side.target is not None else None,
-            "process": self.process_info,
+            "process": {**self.process_info, "keep_awake": self.keeper.figures()},
             "spin": self.poller.counts.figures(self.spin_ns, self.spin_why) if self.poller
             else None,
         })
