@@ -12,6 +12,8 @@ Three commands (extra ``[runtime]``: ``cyclonedds``), one concept per module:
   robot) on the same topic;
 * :mod:`.clock` -- the monotonic clock, absolute-deadline pacing with a short spin before
   each tick, and the process set-up (scheduler, CPU, DDS threads, garbage collector);
+  :mod:`.keeper` -- the optional SCHED_IDLE busy loop that keeps a pinned process's CPU
+  from idling while it sleeps (``runtime.keep_awake``);
 * :mod:`.motor` -- the simulated robot's motor model (PD + feed-forward, torque limits,
   latency of N ticks) and its watchdog (damping mode);
 * :mod:`.codec` -- a world state to a ``LowState`` (joint sensors, IMU, foot forces) and
@@ -32,7 +34,7 @@ Three commands (extra ``[runtime]``: ``cyclonedds``), one concept per module:
   :mod:`.extra` -- the check for the optional extra.
 
 :mod:`.options`, :mod:`.extra`, :mod:`.modes`, :mod:`.wire`, :mod:`.codec`, :mod:`.motor`,
-:mod:`.metrics` and :mod:`.clock` import without cyclonedds; the others need it
+:mod:`.metrics`, :mod:`.clock` and :mod:`.keeper` import without cyclonedds; the others need it
 (docs/runtime.md).
 """
 

@@ -19,6 +19,11 @@ its own (``runtime.serve_cpu`` set, and not ``runtime.robot_cpu``).  Unpinned, a
 SCHED_FIFO controller could hold the very CPU the robot (same priority) needs, so it waits
 on DDS as before (:func:`spin_setting` says why in the figures).  Lock-step runs do not spin
 (there is no period to expect).
+
+The spin is no cure for the cold caches after an idle vCPU's halt: spun through most of
+the period, a SCHED_FIFO controller exceeds the kernel's real-time budget
+(``/proc/sys/kernel/sched_rt_runtime_us``) and is throttled for tens of milliseconds.
+That is what ``runtime.keep_awake`` (:mod:`.keeper`) is for.
 """
 
 from __future__ import annotations
