@@ -46,8 +46,8 @@ from anchorwbc.runtime.options import RuntimeConfig
 READY_S = 10.0  # the child's start-up (an interpreter without site: ~20 ms, 1 s at load 10)
 DMA_LATENCY = "/dev/cpu_dma_latency"
 
-#: The keeper's code (argv: the parent's pid, the CPU): die with the parent, pin, go
-#: SCHED_IDLE, say "ready", spin.
+#: The keeper's code, run as ``python -I -S -c CHILD PARENT_PID CPU``; it dies with its
+#: parent, pins itself, goes SCHED_IDLE, says "ready" and spins.
 CHILD = """
 import ctypes, os, signal, sys
 parent, cpu = int(sys.argv[1]), int(sys.argv[2])
@@ -84,7 +84,8 @@ def keeper_setting(rt: RuntimeConfig, cpu: int | None, option: str) -> tuple[int
 
 @dataclass
 class CpuKeeper:
-    """The keeper of one process (module docstring): :meth:`start`, then :meth:`stop`."""
+    """The keeper of one process (module docstring): :meth:`~CpuKeeper.start`, then
+    :meth:`~CpuKeeper.stop`."""
 
     cpu: int | None
     why: str
@@ -147,7 +148,7 @@ def start_keeper(rt: RuntimeConfig, cpu: int | None, option: str) -> CpuKeeper:
 
 
 def hold_dma_latency() -> tuple[int | None, str]:
-    """Open :data:`DMA_LATENCY` and write a 0 µs request (held while the file is open); (the
+    """Open ``/dev/cpu_dma_latency`` and write a 0 µs request (held while the file is open); (the
     descriptor or None, what happened)."""
     try:
         fd = os.open(DMA_LATENCY, os.O_WRONLY | os.O_CLOEXEC)
