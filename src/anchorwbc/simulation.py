@@ -46,12 +46,17 @@ def fall_reason(world: World, criteria: FallCriteria) -> str | None:
         return diverged
     if world.pelvis_position()[2] < criteria.min_pelvis_height:
         return "pelvis below height threshold"
-    if np.arccos(np.clip(world.torso_up()[2], -1.0, 1.0)) > criteria.max_tilt:
+    if np.arccos(_clip_unit(float(world.torso_up()[2]))) > criteria.max_tilt:
         return "torso tilt"
     others = world.non_foot_ground_contacts()
     if others:
         return f"link on ground: {others[0]}"
     return None
+
+
+def _clip_unit(x: float) -> float:
+    """``x`` clipped to [-1, 1] (``np.clip``'s value, NaN kept, without its per-call cost)."""
+    return min(max(x, -1.0), 1.0)
 
 
 @dataclass
@@ -186,7 +191,7 @@ def world_columns(world: World, state: RobotState) -> dict:
         **{f"{s}_sole": soles[s][0] for s in SIDES},
         **{f"{s}_contacts": contacts[s].num_points for s in SIDES},
         **{f"{s}_normal": contacts[s].normal_force for s in SIDES},
-        **{f"{s}_tilt": float(np.arccos(np.clip(soles[s][1][2, 2], -1.0, 1.0))) for s in SIDES},
+        **{f"{s}_tilt": float(np.arccos(_clip_unit(float(soles[s][1][2, 2])))) for s in SIDES},
     }
 
 

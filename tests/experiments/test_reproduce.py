@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from anchorwbc.experiments.runner import campaigns as runner_campaigns
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.experiments.studies import ablation, reproduce, reproduce_extras
 from anchorwbc.experiments.studies.reproduce import CampaignPlan
@@ -42,3 +43,34 @@ def test_reproduce_runs_margins_and_ablation_and_resumes(tmp_path: Path, tiny_pl
     with ResultStore(tmp_path / "results.sqlite", readonly=True) as store:
         assert len(store.trials()) == n_rows  # resumed: nothing ran again
     assert "margins and ablation" in log.getvalue()
+
+
+@pytest.mark.slow
+def test_reproduce_runs_all_campaigns_through_one_pool(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two campaigns, two workers: one process pool for both (one start-up), each campaign
+    recorded in full and summarised."""
+    plan = (CampaignPlan("stand", 1), CampaignPlan("stand_push", 1))
+    monkeypatch.setattr(reproduce, "QUICK_PLAN", plan)
+    monkeypatch.setattr(reproduce, "REPRODUCE_CONTROLLERS", ("proposed", "standard"))
+    pools = []
+
+    class CountingPool(runner_campaigns._LocalPool):
+        def __init__(self, *args, **kwargs) -> None:
+            pools.append(self)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(runner_campaigns, "_LocalPool", CountingPool)
+    log = io.StringIO()
+    reproduce.reproduce(tmp_path, workers=2, quick=True, progress=False, stream=log,
+                        extras=False)
+    assert len(pools) == 1
+    with ResultStore(tmp_path / "results.sqlite", readonly=True) as store:
+        rows = store.trials()
+    assert sorted((r["scenario"], r["controller"]) for r in rows) == [
+        ("stand", "proposed"), ("stand", "standard"),
+        ("stand_push", "proposed"), ("stand_push", "standard")]
+    assert all(r["error"] is None for r in rows)
+    text = log.getvalue()
+    assert "(stand) in" in text and "(stand_push) in" in text
+    assert "one worker pool for all" in text

@@ -52,6 +52,10 @@ class MujocoWorld:
                             for s in SIDES}
         # (side, geom ids) pairs for the per-step contact scan
         self._sole_items = tuple(self._sole_geoms.items())
+        # every sole geom, and each geom's body id as a tuple (fixed after construction; the
+        # per-step fall check scans the few active contacts in Python)
+        self._sole_all = frozenset().union(*self._sole_geoms.values())
+        self._geom_body = tuple(self.model.geom_bodyid.tolist())
         # friction cone type of the model (fixed after construction): with elliptic cones
         # a contact's normal force is its first efc_force row (mj_contactForce copies it),
         # pyramidal ones need mj_contactForce's decoding
@@ -103,7 +107,7 @@ class MujocoWorld:
 
     def state_is_finite(self) -> bool:
         """Whether qpos and qvel are finite."""
-        return bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel)))
+        return bool(np.isfinite(self._qpos).all() and np.isfinite(self._qvel).all())
 
     def divergence(self) -> str | None:
         """``"non-finite state"`` when qpos or qvel is not finite, else ``None``."""
@@ -165,14 +169,12 @@ class MujocoWorld:
 
     def non_foot_ground_contacts(self) -> list[str]:
         """Names of robot bodies other than the feet that touch the ground or terrain."""
-        sole = set().union(*self._sole_geoms.values())
+        sole, body = self._sole_all, self._geom_body
         names = []
-        for i in range(self.data.ncon):
-            con = self.data.contact[i]
-            g1, g2 = con.geom1, con.geom2
-            robot = g2 if self.model.geom_bodyid[g1] == 0 else g1
-            if self.model.geom_bodyid[robot] != 0 and robot not in sole:
-                names.append(self.model.body(self.model.geom_bodyid[robot]).name)
+        for g1, g2 in self.data.contact.geom.tolist():  # the ncon active contacts
+            robot = g2 if body[g1] == 0 else g1
+            if body[robot] != 0 and robot not in sole:
+                names.append(self.model.body(body[robot]).name)
         return names
 
     def com(self) -> np.ndarray:
@@ -195,15 +197,30 @@ class MujocoWorld:
     # -- stepping ---------------------------------------------------------------------
     def step(self, tau: np.ndarray, n: int = 1) -> None:
         """Apply joint torques ``tau`` [N m] (table joint order, clipped to the motors'
-        limits) and advance ``n`` time steps; scheduled pushes act on the exact steps."""
+        limits) and advance ``n`` time steps; scheduled pushes act on the exact steps.
+
+        Steps during which no push can act (every push ended by now or starts after the
+        ``n`` steps) run as one ``mj_step(nstep=n)`` with no applied force, as the step-by-step
+        loop would run them."""
         self.data.ctrl[:] = tau
         if not self.config.pushes:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        if not self._push_may_act(self.data.time, n):
+            self.data.xfrc_applied[:] = 0.0
             mujoco.mj_step(self.model, self.data, nstep=n)
             return
         for _ in range(n):
             self._apply_pushes(self.data.time)
             mujoco.mj_step(self.model, self.data)
         self._apply_pushes(self.data.time)
+
+    def _push_may_act(self, t: float, n: int) -> bool:
+        """Whether a push can be active at one of the times of the next ``n`` steps from ``t``
+        [s] (t .. t + n dt; bounded above by t + (n + 1) dt, far beyond the rounding of the
+        simulated time)."""
+        end = t + (n + 1) * self.model.opt.timestep
+        return any(p.start + p.duration > t and p.start <= end for p in self.config.pushes)
 
     def _apply_pushes(self, t: float) -> None:
         xfrc = self.data.xfrc_applied

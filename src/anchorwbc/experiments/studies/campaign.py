@@ -213,8 +213,10 @@ def run_scenario_campaigns(
                              retry_errors=retry_errors)
 
 
-def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> str:
-    """Human-readable multi-line summary of a finished (or interrupted) campaign."""
+def format_summary(scenario: str, summary: CampaignSummary, db: str | Path,
+                   wall: bool = True) -> str:
+    """Human-readable multi-line summary of a finished (or interrupted) campaign (``wall``:
+    with its wall time; off for campaigns that shared a pool, whose time is the pool's)."""
     lines = [
         f"campaign {summary.campaign_id} ({scenario}) in {db}",
         f"  {summary.total // max(len(summary.counts), 1)} trials x {len(summary.counts)} "
@@ -223,6 +225,7 @@ def format_summary(scenario: str, summary: CampaignSummary, db: str | Path) -> s
     ]
     for name, (succ, recorded) in summary.counts.items():
         lines.append(f"  {name:<10} {succ}/{recorded} succeeded")
-    lines.append(f"  wall time {summary.wall_time_s:.1f} s"
-                 + (" (interrupted; re-run to resume)" if summary.interrupted else ""))
+    if wall:
+        lines.append(f"  wall time {summary.wall_time_s:.1f} s"
+                     + (" (interrupted; re-run to resume)" if summary.interrupted else ""))
     return "\n".join(lines)

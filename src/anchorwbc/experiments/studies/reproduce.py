@@ -38,13 +38,14 @@ from anchorwbc.experiments.studies.campaign import (
     campaign_meta,
     campaign_tree,
     format_summary,
-    run_scenario_campaign,
+    run_scenario_campaigns,
 )
 from anchorwbc.experiments.studies.reproduce_extras import estimate_extras_seconds, run_extras
 
 __all__ = [
     "DEFAULT_SEED",
     "FULL_PLAN",
+    "POOL_STARTUP_S",
     "QUICK_PLAN",
     "REPRODUCE_CONTROLLERS",
     "SECONDS_PER_TRIAL",
@@ -102,7 +103,9 @@ SECONDS_PER_TRIAL = {
     "terrain": 2.4,
 }
 MIN_MEASURED_ROWS = 4
-POOL_STARTUP_S = 3.0  # spawning workers and importing MuJoCo, per campaign
+#: Wall time [s] of a worker pool's start-up (spawning the workers, importing MuJoCo, loading
+#: the compiled kernels); one pool runs all of reproduce's campaigns.
+POOL_STARTUP_S = 3.0
 
 
 def plan_for(quick: bool) -> tuple[CampaignPlan, ...]:
@@ -137,15 +140,17 @@ def measured_seconds(db: Path, scenario: str) -> float | None:
 
 
 def estimate_seconds(remaining: int, scenario: str, workers: int,
-                     per_trial: float | None = None) -> float:
+                     per_trial: float | None = None, startup: bool = True) -> float:
     """Expected wall time of ``remaining`` trials of ``scenario`` with ``workers`` workers
-    (``per_trial`` [s] defaults to :data:`SECONDS_PER_TRIAL`)."""
+    (``per_trial`` [s] defaults to :data:`SECONDS_PER_TRIAL`; ``startup``: plus a pool's
+    start-up, :data:`POOL_STARTUP_S`, when ``workers > 1``)."""
     if remaining == 0:
         return 0.0
     if per_trial is None:
         per_trial = SECONDS_PER_TRIAL.get(scenario, 5.0)
     parallel = min(workers, remaining)
-    return remaining * per_trial / parallel + (POOL_STARTUP_S if workers > 1 else 0.0)
+    pool = POOL_STARTUP_S if startup and workers > 1 else 0.0
+    return remaining * per_trial / parallel + pool
 
 
 def _print_estimate(todo: Sequence[tuple[CampaignPlan, int]], workers: int, db: Path,
@@ -155,12 +160,14 @@ def _print_estimate(todo: Sequence[tuple[CampaignPlan, int]], workers: int, db: 
     for plan, remaining in todo:
         measured = measured_seconds(db, plan.scenario) if remaining else None
         per_trial = measured if measured is not None else SECONDS_PER_TRIAL.get(plan.scenario)
-        secs = estimate_seconds(remaining, plan.scenario, workers, per_trial)
+        secs = estimate_seconds(remaining, plan.scenario, workers, per_trial, startup=False)
         total += secs
         source = "measured" if measured is not None else "table"
         print(f"  {plan.scenario:<12} {plan.trials:>4} trials x {DEFAULT_N_CONTROLLERS} "
               f"controllers, {remaining:>4} runs to do at ~{per_trial or 5.0:.1f} s "
               f"({source}): ~{format_duration(secs)}", file=stream)
+    if workers > 1 and any(remaining for _, remaining in todo):
+        total += POOL_STARTUP_S  # one pool runs every campaign
     print(f"expected wall time ~{format_duration(total)}", file=stream)
     return total
 
@@ -169,9 +176,10 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
               seed: int = DEFAULT_SEED, backend: str = "local", ray_address: str | None = None,
               progress: bool = True, stream: TextIO | None = None,
               layers: Sequence[Layer] = (), extras: bool = True) -> Path:
-    """Run (or resume) all campaigns of the plan into ``out/results.sqlite``, then the
-    margins and the ablation (:mod:`.reproduce_extras`; ``extras=False`` skips them), then
-    write ``out/report.md``. Returns the report path.
+    """Run (or resume) all campaigns of the plan into ``out/results.sqlite`` (through one
+    worker pool, in the plan's order: one start-up, and no idle worker between two
+    campaigns), then the margins and the ablation (:mod:`.reproduce_extras`;
+    ``extras=False`` skips them), then write ``out/report.md``. Returns the report path.
 
     ``layers`` (``--config``, ``--set``) apply to every campaign's tree; they are checked
     against every campaign before anything runs.
@@ -195,11 +203,13 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
         print(f"  margins and ablation: ~{format_duration(extra_s)} if none is recorded yet; "
               f"in all ~{format_duration(total + extra_s)}", file=stream)
     start = time.monotonic()
-    for item, _ in todo:
-        summary = run_scenario_campaign(item.scenario, item.trials, controllers, seed, workers,
-                                        backend, db, ray_address=ray_address,
-                                        progress=progress, tree=trees[item.scenario])
-        print(format_summary(item.scenario, summary, db), file=stream)
+    requests = [(p.scenario, p.trials, controllers, trees[p.scenario]) for p, _ in todo]
+    summaries = run_scenario_campaigns(requests, seed, workers, backend, db,
+                                       ray_address=ray_address, progress=progress)
+    for (item, _), summary in zip(todo, summaries, strict=True):
+        print(format_summary(item.scenario, summary, db, wall=False), file=stream)
+    print(f"  campaigns' wall time {format_duration(time.monotonic() - start)} (one worker pool "
+          "for all, cheapest campaign first)", file=stream)
     if extras:
         run_extras(db, quick, seed, workers, backend, layers, progress, ray_address, stream)
     report = write_report(db, out)
