@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import resource
 import subprocess
 import sys
 import tempfile
@@ -140,8 +141,6 @@ def startup_seconds() -> tuple[float, float]:
     loading the compiled kernels (what each spawned worker does once)."""
     code = ("import anchorwbc.experiments.trials; from anchorwbc import kernels; "
             "kernels.warmup()")
-    import resource  # noqa: PLC0415 - POSIX only, used for this figure alone
-
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-c", code], check=True)
