@@ -224,13 +224,18 @@ class ActiveSetWarmStart:
             elif verdict is not None:
                 ws = verdict
                 continue
-            self._sets[id(p)] = ws
-            if k == 0:
-                self.warm_hits += 1
-            else:
-                self.corrected += 1
-            return x
+            return self._accept(p, ws, k, x)
         return None
+
+    def _accept(self, p: QPProblem, ws: _WorkingSet, k: int, x: np.ndarray) -> np.ndarray:
+        """Keep ``ws`` as the problem's working set and count the solve (warm hit at the
+        first attempt, corrected after ``k`` > 0 corrections); returns ``x``."""
+        self._sets[id(p)] = ws
+        if k == 0:
+            self.warm_hits += 1
+        else:
+            self.corrected += 1
+        return x
 
     def _refine(self, p: QPProblem, hinv: InverseHessian, a: np.ndarray, b: np.ndarray,
                 chol: np.ndarray, x: np.ndarray, y: np.ndarray, nu: np.ndarray,
@@ -288,12 +293,7 @@ class ActiveSetWarmStart:
             if status != 0:
                 return None
             if accepted:
-                self._sets[id(p)] = ws
-                if k == 0:
-                    self.warm_hits += 1
-                else:
-                    self.corrected += 1
-                return x
+                return self._accept(p, ws, k, x)
             if not np.all(np.isfinite(x)):
                 verdict = _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0),
                                       size)
@@ -304,12 +304,7 @@ class ActiveSetWarmStart:
                 if x is None:
                     return None
                 self.refined += 1
-                self._sets[id(p)] = ws
-                if k == 0:
-                    self.warm_hits += 1
-                else:
-                    self.corrected += 1
-                return x
+                return self._accept(p, ws, k, x)
             ws = verdict
         return None
 
