@@ -76,13 +76,16 @@ def test_keeper_is_sched_idle_on_the_cpu_and_ends_when_stopped():
 
 def test_a_keeper_that_cannot_start_says_why_and_leaves_nothing(capsys):
     _cpu()
+    # children the test session already has (e.g. multiprocessing's resource tracker,
+    # started by earlier tests) are not the keeper's
+    before = {c.pid for c in psutil.Process().children()}
     keeper = CpuKeeper(10_000, "on, CPU 10000")  # no such CPU: the child's pinning fails
     keeper.start()
     assert keeper.proc is None
     figures = keeper.figures()
     assert not figures["ran"] and figures["setting"].startswith("failed: CPU 10000")
     assert "runtime.keep_awake: failed" in capsys.readouterr().err
-    assert psutil.Process().children() == []
+    assert {c.pid for c in psutil.Process().children()} <= before
 
 
 PARENT = """
