@@ -119,20 +119,48 @@ def test_pd_damping_and_latency_of_the_motor_model():
 
 
 def test_watchdog_trips_once_after_the_timeout_and_latches_unless_recovering():
-    dog = Watchdog(timeout_ns=10_000_000)
-    assert not dog.check(5_000_000_000, 0.0)  # not armed before the first command
-    dog.fresh(0)
-    assert not dog.check(10_000_000, 0.01)  # exactly the timeout: still fresh
-    assert dog.check(10_000_001, 0.0101, late_ns=4_000_000)  # the robot's tick 4 ms late
-    assert len(dog.trips) == 1 and dog.trips[0].silence_s == pytest.approx(0.010000001)
-    assert dog.trips[0].robot_late_s == pytest.approx(0.004)
-    dog.fresh(20_000_000)
-    assert dog.check(20_000_001, 0.02) and len(dog.trips) == 1  # latched
-    soft = Watchdog(timeout_ns=10_000_000, recover=True)
-    soft.fresh(0)
-    assert soft.check(11_000_000, 0.011)
-    soft.fresh(12_000_000)
-    assert not soft.check(13_000_000, 0.013) and soft.recoveries == 1
+    ms = 1_000_000
+    for clock in ("robot", "wall"):  # the robot on time: both clocks read alike
+        dog = Watchdog(timeout_ns=10 * ms, clock=clock)
+        assert not dog.check(5000 * ms, 5000 * ms, 0.0)  # not armed before the first command
+        dog.fresh(0, 0)
+        assert not dog.check(10 * ms, 10 * ms, 0.01)  # exactly the timeout: still fresh
+        assert dog.check(10 * ms + 1, 10 * ms + 1, 0.0101, late_ns=4 * ms)  # tick 4 ms late
+        assert len(dog.trips) == 1 and dog.trips[0].silence_s == pytest.approx(0.010000001)
+        assert dog.trips[0].robot_late_s == pytest.approx(0.004)
+        assert dog.trips[0].wall_silence_s == pytest.approx(0.010000001)
+        dog.fresh(20 * ms, 20 * ms)
+        assert dog.check(20 * ms + 1, 20 * ms + 1, 0.02) and len(dog.trips) == 1  # latched
+        assert dog.excused == 0
+    soft = Watchdog(timeout_ns=10 * ms, recover=True)
+    soft.fresh(0, 0)
+    assert soft.check(11 * ms, 11 * ms, 0.011)
+    soft.fresh(12 * ms, 12 * ms)
+    assert not soft.check(13 * ms, 13 * ms, 0.013) and soft.recoveries == 1
+
+
+def test_a_stall_of_the_robots_own_process_trips_only_the_wall_clock_watchdog():
+    """The robot's process stalls 25 ms of wall time between two ticks 0.5 ms apart on its
+    own clock (its pacer re-anchors): on the robot's clock the commands were silent 0.5 ms,
+    on the wall clock 25.5 ms.  The default watchdog does not trip but counts the excused
+    silence once; the wall-clock one trips; a controller silent while the robot ticks on
+    time trips both."""
+    ms = 1_000_000
+    robot, wall = Watchdog(timeout_ns=10 * ms), Watchdog(timeout_ns=10 * ms, clock="wall")
+    for dog in (robot, wall):
+        dog.fresh(0, 0)
+        dog.check(ms // 2, ms // 2, 0.0005)
+    assert not robot.check(25 * ms + ms // 2, ms, 0.001, late_ns=25 * ms)
+    assert not robot.check(26 * ms, ms + ms // 2, 0.0015)
+    assert robot.excused == 1 and not robot.trips  # counted once per silence
+    assert wall.check(25 * ms + ms // 2, ms, 0.001, late_ns=25 * ms)
+    assert wall.trips[0].silence_s == pytest.approx(0.0255)
+    robot.fresh(26 * ms, ms + ms // 2)  # then the controller goes silent, the robot on time
+    assert not robot.check(36 * ms, 11 * ms + ms // 2, 0.0115)
+    assert robot.check(36 * ms + 1, 11 * ms + ms // 2 + 1, 0.0115)
+    assert robot.trips[0].silence_s == pytest.approx(0.010000001) and robot.excused == 1
+    with pytest.raises(ValueError, match="robot.*wall"):
+        Watchdog(timeout_ns=ms, clock="sim")
 
 
 def test_histogram_percentiles_to_the_microsecond():

@@ -10,7 +10,13 @@ controllers' torque commands) τ is τ_ff exactly, bit for bit.
 :class:`Watchdog` -- armed by the first command; when no *fresh* command (a new sequence
 number) has arrived for ``timeout`` it trips: damping mode, logged with the robot time and
 how long the commands had been silent.  Damping holds until the robot restarts, unless
-``recover`` (then the next fresh command leaves it).
+``recover`` (then the next fresh command leaves it).  The silence is measured on the
+robot's own clock by default (``clock="robot"``: the simulated time, world ticks × the
+timestep), as a real robot's motor board measures it on its own clock.  A simulated robot's
+clock stops when its host process stalls (its pacer re-anchors instead of catching up), and
+during such a stall the robot publishes no state, so the controller has nothing to answer:
+the wall clock (``clock="wall"``) would charge the controller with the robot's own stall.
+A controller that stalls while the robot ticks on time is silent on both clocks alike.
 
 Neither allocates per tick: the command in use is copied into fixed arrays when it changes,
 and the torque is computed in place.
@@ -19,7 +25,7 @@ and the torque is computed in place.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -89,41 +95,62 @@ class MotorModel:
 
 @dataclass
 class Trip:
-    """One watchdog trip: robot time [s], how long commands had been silent [s], and how
-    late [s] the robot's own tick that saw it started (a stall of the robot's process: no
-    state was published meanwhile, so the controller had nothing to answer)."""
+    """One watchdog trip: robot time [s], how long commands had been silent [s] on the
+    watchdog's clock and on the wall clock, and how late [s] the robot's own tick that saw
+    it started (a stall of the robot's process: no state was published meanwhile, so the
+    controller had nothing to answer)."""
 
     robot_time: float
     silence_s: float
     robot_late_s: float = 0.0  # how late the robot's own tick was (its process stalled)
+    wall_silence_s: float = 0.0
+
+
+WatchdogClock = Literal["robot", "wall"]
 
 
 class Watchdog:
-    """Damping mode after ``timeout_ns`` without a fresh command (module docstring)."""
+    """Damping mode after ``timeout_ns`` without a fresh command, measured on ``clock``
+    (module docstring)."""
 
-    def __init__(self, timeout_ns: int, recover: bool = False) -> None:
+    def __init__(self, timeout_ns: int, recover: bool = False,
+                 clock: WatchdogClock = "robot") -> None:
+        if clock not in ("robot", "wall"):
+            raise ValueError(f"watchdog clock must be 'robot' or 'wall', got {clock!r}")
         self.timeout_ns, self.recover = int(timeout_ns), bool(recover)
+        self.on_robot_clock = clock == "robot"
         self.armed = False
         self.damping = False
-        self.last_fresh_ns = 0
+        self.last_fresh_wall_ns = 0
+        self.last_fresh_robot_ns = 0
         self.trips: list[Trip] = []
         self.recoveries = 0
+        self.excused = 0  # silences over the timeout on the wall clock only (robot stalls)
+        self._excused_now = False
 
-    def fresh(self, now_ns: int) -> None:
-        """A command with a new sequence number arrived at ``now_ns``."""
+    def fresh(self, wall_ns: int, robot_ns: int) -> None:
+        """A command with a new sequence number arrived at wall time ``wall_ns`` [ns], robot
+        time ``robot_ns`` [ns]."""
         self.armed = True
-        self.last_fresh_ns = now_ns
+        self.last_fresh_wall_ns, self.last_fresh_robot_ns = wall_ns, robot_ns
+        self._excused_now = False
         if self.damping and self.recover:
             self.damping = False
             self.recoveries += 1
 
-    def check(self, now_ns: int, robot_time: float, late_ns: int = 0) -> bool:
-        """Whether the motors are in damping mode at ``now_ns`` (trips if the commands
-        have been silent for longer than the timeout; ``late_ns``: how late the tick
-        checking it started, noted with a trip)."""
+    def check(self, wall_ns: int, robot_ns: int, robot_time: float, late_ns: int = 0) -> bool:
+        """Whether the motors are in damping mode at this tick (wall time ``wall_ns``, robot
+        time ``robot_ns`` [ns]; ``robot_time`` [s] is logged with a trip): it trips if the
+        commands have been silent for longer than the timeout on the watchdog's clock.
+        ``late_ns``: how late the tick checking it started, noted with a trip."""
         if self.armed and not self.damping:
-            silence = now_ns - self.last_fresh_ns
+            wall = wall_ns - self.last_fresh_wall_ns
+            robot = robot_ns - self.last_fresh_robot_ns
+            silence = robot if self.on_robot_clock else wall
+            if wall > self.timeout_ns >= silence and not self._excused_now:
+                self.excused += 1  # counted once per silence
+                self._excused_now = True
             if silence > self.timeout_ns:
                 self.damping = True
-                self.trips.append(Trip(robot_time, silence * 1e-9, late_ns * 1e-9))
+                self.trips.append(Trip(robot_time, silence * 1e-9, late_ns * 1e-9, wall * 1e-9))
         return self.damping

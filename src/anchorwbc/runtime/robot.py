@@ -109,7 +109,8 @@ class RobotProcess(EndpointOwner):
         self.period_ns = self.substeps * self.tick_ns
         self.criteria = FallCriteria.for_robot(robot)
         self.motor = MotorModel(robot.effort, runtime.damping_kd, runtime.latency_ticks)
-        self.watchdog = Watchdog(int(round(runtime.timeout * 1e9)), runtime.recover)
+        self.watchdog = Watchdog(int(round(runtime.timeout * 1e9)), runtime.recover,
+                                 runtime.watchdog_clock)
         self.encoder = StateEncoder(robot.num_joints, dt)
         self.cmd_reader = CommandReader(robot.num_joints)
         self.recorder = Recorder()
@@ -148,7 +149,7 @@ class RobotProcess(EndpointOwner):
                 if not self._standby(state, stop):
                     return self._end(state, ENDED_SIGNAL if stop.received else ENDED_STOP)
                 self.stats.started_ns = now_ns()
-                self.watchdog.fresh(self.stats.started_ns)  # the clock starts now
+                self.watchdog.fresh(self.stats.started_ns, 0)  # the clocks start now
                 print(f"anchorwbc robot: armed by command {self.cmd_seq} (pid "
                       f"{os.getpid()})", file=sys.stderr, flush=True)
                 loop = self._lockstep if rt.lockstep else self._realtime
@@ -196,7 +197,7 @@ class RobotProcess(EndpointOwner):
             t1 = now_ns()
             period_start = k % sub == 0
             j = k // sub
-            damping = watchdog.check(t_tick, state.t, late)
+            damping = watchdog.check(t_tick, k * self.tick_ns, state.t, late)  # robot clock
             if period_start and j > 0:
                 self._publish(j, state, MODE_DAMPING if damping else MODE_ACTIVE)
             t2 = now_ns()
@@ -322,7 +323,7 @@ class RobotProcess(EndpointOwner):
             self.stats.gaps += msg.seq - self.cmd_seq - 1
         self.cmd_seq = msg.seq
         self.stats.received += 1
-        self.watchdog.fresh(now)
+        self.watchdog.fresh(now, self.stats.ticks * self.tick_ns)  # wall, robot clock
         s = msg.state_seq
         if s > 0 and self._stamp_seq[s % _RING] == s:
             self.stats.command_age.add(now - int(self._stamps[s % _RING]))
@@ -378,6 +379,8 @@ class RobotProcess(EndpointOwner):
             "slips": self.pacer.slips, "trips": [asdict(t) for t in trips],
             "ticks_late_over_1ms": s.tick_lateness.count_above(1000),
             "recoveries": self.watchdog.recoveries,
+            "watchdog_clock": rt.watchdog_clock,
+            "watchdog_excused": self.watchdog.excused,
             "damping_after_last_command_ms": 1e3 * trips[0].silence_s if trips else None,
             "timeout_ms": 1e3 * rt.timeout,
             "process": {**self.process_info, "keep_awake": self.keeper.figures()},
