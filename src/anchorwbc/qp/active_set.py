@@ -33,8 +33,9 @@ the stationarity residual ‖Hx + g + A_Wᵀν‖∞ of the range-space solve is
 amplified by the conditioning of S (cond S ≈ 3.5e5 for the standard controller's 12 equality
 rows) and lands near its tolerance 1e-9 (1 + ‖g + A_Wᵀν‖∞).  On the standard controller's
 clean walk that was 207 of its 222 cold solves in 6500 steps.  Such a candidate gets one step
-of iterative refinement of the KKT system (:meth:`ActiveSetWarmStart._refine`): with the
-residuals r₁ = Hx + g + A_Wᵀν and r₂ = A_W x − b_W computed from H itself,
+of iterative refinement of the KKT system (``ActiveSetWarmStart._refine``, which calls
+``range_space.refine``): with the residuals r₁ = Hx + g + A_Wᵀν and r₂ = A_W x − b_W
+computed from H itself,
 
     S δν = r₂ − A_W H⁻¹ r₁,     δx = −H⁻¹ (r₁ + A_Wᵀ δν),
 
