@@ -74,3 +74,42 @@ def test_reproduce_runs_all_campaigns_through_one_pool(tmp_path: Path,
     text = log.getvalue()
     assert "(stand) in" in text and "(stand_push) in" in text
     assert "one worker pool for all" in text
+
+
+def test_an_interrupted_reproduce_prints_what_each_campaign_recorded(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ctrl-C after the first two of four trials (two campaigns through one pool): reproduce
+    raises CampaignInterrupted, whose ``summaries`` cover both campaigns, and prints each
+    campaign's recorded / succeeded counts before it does; a re-run resumes."""
+    from anchorwbc.experiments.runner import CampaignInterrupted
+    from anchorwbc.experiments.studies import campaign as campaign_module
+
+    plan = (CampaignPlan("stand", 1), CampaignPlan("stand_push", 1))
+    monkeypatch.setattr(reproduce, "QUICK_PLAN", plan)
+    monkeypatch.setattr(reproduce, "REPRODUCE_CONTROLLERS", ("proposed", "standard"))
+    monkeypatch.setattr(campaign_module, "run_trial",
+                        lambda spec: {"success": spec.controller == "proposed"})
+    record = runner_campaigns._Recorder.__call__
+
+    def interrupt_after_two(self, row) -> None:
+        record(self, row)
+        if self.ran == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner_campaigns._Recorder, "__call__", interrupt_after_two)
+    log = io.StringIO()
+    with pytest.raises(CampaignInterrupted) as info:
+        reproduce.reproduce(tmp_path, workers=1, quick=True, progress=False, stream=log,
+                            extras=False)
+    summaries = info.value.summaries
+    assert [s.ran for s in summaries] == [2, 0] and all(s.interrupted for s in summaries)
+    assert info.value.summary is summaries[1]  # the first with unrecorded trials
+    text = log.getvalue()
+    assert "(stand) in" in text and "(stand_push) in" in text
+    assert "proposed   1/1 succeeded" in text and "standard   0/1 succeeded" in text
+    assert "proposed   0/0 succeeded" in text  # stand_push: nothing recorded yet
+    monkeypatch.setattr(runner_campaigns._Recorder, "__call__", record)
+    reproduce.reproduce(tmp_path, workers=1, quick=True, progress=False, stream=log,
+                        extras=False)
+    with ResultStore(tmp_path / "results.sqlite", readonly=True) as store:
+        assert len(store.trials()) == 4

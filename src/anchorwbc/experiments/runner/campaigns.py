@@ -324,7 +324,7 @@ def run_campaigns(
     """Run (or resume) several campaigns through one pool (one worker start-up for all,
     e.g. the points of a sweep or an ablation); arguments as :func:`run_campaign`, one
     summary per campaign in order.  On Ctrl-C, :class:`~.outcome.CampaignInterrupted` carries the
-    summary of the first campaign with unrecorded trials."""
+    summary of the first campaign with unrecorded trials and (``summaries``) those of all."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if backend == "local" and workers < 1:
@@ -392,5 +392,5 @@ def run_campaigns(
     if interrupted:
         reporter.message(f"interrupted: {recorder.ran} trials recorded this run; re-run to resume")
         unfinished = [s for s in summaries if s.skipped + s.ran < s.total] or summaries
-        raise CampaignInterrupted(unfinished[0])
+        raise CampaignInterrupted(unfinished[0], summaries)
     return summaries

@@ -27,9 +27,12 @@ class CampaignSummary:
 
 
 class CampaignInterrupted(KeyboardInterrupt):
-    """Raised by :func:`~.campaigns.run_campaign` on Ctrl-C / SIGTERM; ``summary`` has what was
-    recorded."""
+    """Raised by :func:`~.campaigns.run_campaign` (and ``run_campaigns``) on Ctrl-C / SIGTERM;
+    ``summary`` has what was recorded of the first campaign with unrecorded trials,
+    ``summaries`` that of every campaign of the call, in order."""
 
-    def __init__(self, summary: CampaignSummary) -> None:
+    def __init__(self, summary: CampaignSummary,
+                 summaries: list[CampaignSummary] | None = None) -> None:
         super().__init__(f"campaign {summary.campaign_id} interrupted")
         self.summary = summary
+        self.summaries = list(summaries) if summaries is not None else [summary]

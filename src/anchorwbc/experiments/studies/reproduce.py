@@ -32,6 +32,7 @@ from typing import TextIO
 
 from anchorwbc.config import Layer, RunConfig
 from anchorwbc.experiments.report import write_report
+from anchorwbc.experiments.runner.outcome import CampaignInterrupted, CampaignSummary
 from anchorwbc.experiments.runner.progress import format_duration
 from anchorwbc.experiments.store import ResultStore
 from anchorwbc.experiments.studies.campaign import (
@@ -204,10 +205,13 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
               f"in all ~{format_duration(total + extra_s)}", file=stream)
     start = time.monotonic()
     requests = [(p.scenario, p.trials, controllers, trees[p.scenario]) for p, _ in todo]
-    summaries = run_scenario_campaigns(requests, seed, workers, backend, db,
-                                       ray_address=ray_address, progress=progress)
-    for (item, _), summary in zip(todo, summaries, strict=True):
-        print(format_summary(item.scenario, summary, db, wall=False), file=stream)
+    try:
+        summaries = run_scenario_campaigns(requests, seed, workers, backend, db,
+                                           ray_address=ray_address, progress=progress)
+    except CampaignInterrupted as exc:  # what each campaign has recorded so far
+        _print_summaries(todo, exc.summaries, db, stream)
+        raise
+    _print_summaries(todo, summaries, db, stream)
     print(f"  campaigns' wall time {format_duration(time.monotonic() - start)} (one worker pool "
           "for all, cheapest campaign first)", file=stream)
     if extras:
@@ -216,3 +220,10 @@ def reproduce(out: str | Path, workers: int = 2, quick: bool = False,
     print(f"total wall time {format_duration(time.monotonic() - start)}; report {report}",
           file=stream)
     return report
+
+
+def _print_summaries(todo: Sequence[tuple[CampaignPlan, int]], summaries: Sequence[CampaignSummary],
+                     db: Path, stream: TextIO) -> None:
+    """Each campaign's summary (recorded / succeeded per controller), in the plan's order."""
+    for (item, _), summary in zip(todo, summaries, strict=True):
+        print(format_summary(item.scenario, summary, db, wall=False), file=stream)
