@@ -88,7 +88,7 @@ def run_loopback(config: RunConfig, runtime: RuntimeConfig, scenario: str, out: 
     # of the kernels' sources the first process to use them compiles them (14 s on a quiet
     # machine, 95 s at load 10), which the robot's connect_timeout would otherwise wait for
     kernels_s = kernels.warmup()
-    load_start = os.getloadavg()
+    load_start, steal_start = os.getloadavg(), cpu_steal_s()
     started = time.monotonic()
     children: list[Child] = []
     stop = StopSignal()
@@ -110,6 +110,8 @@ def run_loopback(config: RunConfig, runtime: RuntimeConfig, scenario: str, out: 
     report = _report(config, runtime, scenario, name, float(ccfg.control_rate), load_start,
                      robot, serve, rss_t, rss_every, time.monotonic() - started)
     report["kernels_s"] = kernels_s
+    report["vm_steal_ms"] = [1e3 * (b - a) for a, b in zip(steal_start, cpu_steal_s(),
+                                                            strict=True)]
     failed = [c for c in children if c.code != 0]
     if failed and not (stop.received and all(c.code in (0, 130, 143) for c in children)):
         report["error"] = _failure_line(children, report)
@@ -203,6 +205,12 @@ def _report(config: RunConfig, runtime: RuntimeConfig, scenario: str, name: str,
                     list(zip(rss_t, serve.rss_mb, strict=True)))}},
         "summary": None,
     }
+
+
+def cpu_steal_s() -> list[float]:
+    """Per CPU, the time [s] the hypervisor has run something else while this VM's vCPU
+    wanted to run (``steal`` of /proc/stat; zeros where the OS does not report it)."""
+    return [getattr(t, "steal", 0.0) for t in psutil.cpu_times(percpu=True)]
 
 
 def _maybe_json(path: Path) -> dict | None:

@@ -147,6 +147,11 @@ def format_report(report: dict) -> str:
             if "keep_awake" in figures.get("process", {})]
     if keep:
         lines.append(f"  {'keep awake':27s}" + "; ".join(keep))
+    steal = report.get("vm_steal_ms")
+    if steal is not None:
+        lines.append(f"  {'VM steal time [ms]':27s}" + ", ".join(
+            f"cpu{k} {ms:.0f}" for k, ms in enumerate(steal))
+            + " (the hypervisor running something else while a vCPU wanted to run)")
     rss = report.get("rss")
     if rss and rss.get("samples"):
         lines.append(f"  RSS [MB]                   robot {_rss(rss['robot'])}; controller "
