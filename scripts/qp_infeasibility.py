@@ -104,12 +104,16 @@ def feasible(G: np.ndarray, lo: np.ndarray, hi: np.ndarray, eq: np.ndarray,
 
 
 def irreducible_set(failed: dict) -> tuple[np.ndarray, bool]:
-    """Deletion filter over the inequality rows; also whether the equalities alone hold."""
+    """Deletion filter over the inequality rows (empty if the whole system is feasible: then
+    DAQP's failure was numerical, not infeasibility); also whether the equalities alone
+    hold."""
     G, (lo, hi) = failed["G"], failed["limits"]
     finite = np.isfinite(lo) | np.isfinite(hi)
     eq = finite & (lo == hi)
     ineq = np.flatnonzero(finite & ~eq)
     alone = feasible(G, lo, hi, eq, np.array([], dtype=int))
+    if feasible(G, lo, hi, eq, ineq):
+        return np.array([], dtype=int), alone
     keep = list(ineq)
     for i in ineq:
         trial = [k for k in keep if k != i]
@@ -135,6 +139,10 @@ def main() -> None:
         return
     G, (lo, hi) = failed["G"], failed["limits"]
     iis, alone = irreducible_set(failed)
+    if not iis.size:
+        print(f"first failure: {failed['status']}, but the rows are feasible as an LP: a "
+              "numerical failure, not infeasibility")
+        return
     eq = (np.isfinite(lo) | np.isfinite(hi)) & (lo == hi)
     eq_blocks = dict(Counter(failed["names"][i] for i in np.flatnonzero(eq)))
     print(f"first failure: {failed['status']}; {G.shape[1]} variables, {int(eq.sum())} "
