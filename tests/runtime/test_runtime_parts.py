@@ -120,7 +120,7 @@ def test_pd_damping_and_latency_of_the_motor_model():
 
 def test_watchdog_trips_once_after_the_timeout_and_latches_unless_recovering():
     ms = 1_000_000
-    for clock in ("robot", "wall"):  # the robot on time: both clocks read alike
+    for clock in ("both", "robot", "wall"):  # the robot on time: the clocks read alike
         dog = Watchdog(timeout_ns=10 * ms, clock=clock)
         assert not dog.check(5000 * ms, 5000 * ms, 0.0)  # not armed before the first command
         dog.fresh(0, 0)
@@ -129,6 +129,7 @@ def test_watchdog_trips_once_after_the_timeout_and_latches_unless_recovering():
         assert len(dog.trips) == 1 and dog.trips[0].silence_s == pytest.approx(0.010000001)
         assert dog.trips[0].robot_late_s == pytest.approx(0.004)
         assert dog.trips[0].wall_silence_s == pytest.approx(0.010000001)
+        assert dog.trips[0].robot_silence_s == pytest.approx(0.010000001)
         dog.fresh(20 * ms, 20 * ms)
         assert dog.check(20 * ms + 1, 20 * ms + 1, 0.02) and len(dog.trips) == 1  # latched
         assert dog.excused == 0
@@ -137,30 +138,50 @@ def test_watchdog_trips_once_after_the_timeout_and_latches_unless_recovering():
     assert soft.check(11 * ms, 11 * ms, 0.011)
     soft.fresh(12 * ms, 12 * ms)
     assert not soft.check(13 * ms, 13 * ms, 0.013) and soft.recoveries == 1
-
-
-def test_a_stall_of_the_robots_own_process_trips_only_the_wall_clock_watchdog():
-    """The robot's process stalls 25 ms of wall time between two ticks 0.5 ms apart on its
-    own clock (its pacer re-anchors): on the robot's clock the commands were silent 0.5 ms,
-    on the wall clock 25.5 ms.  The default watchdog does not trip but counts the excused
-    silence once; the wall-clock one trips; a controller silent while the robot ticks on
-    time trips both."""
-    ms = 1_000_000
-    robot, wall = Watchdog(timeout_ns=10 * ms), Watchdog(timeout_ns=10 * ms, clock="wall")
-    for dog in (robot, wall):
-        dog.fresh(0, 0)
-        dog.check(ms // 2, ms // 2, 0.0005)
-    assert not robot.check(25 * ms + ms // 2, ms, 0.001, late_ns=25 * ms)
-    assert not robot.check(26 * ms, ms + ms // 2, 0.0015)
-    assert robot.excused == 1 and not robot.trips  # counted once per silence
-    assert wall.check(25 * ms + ms // 2, ms, 0.001, late_ns=25 * ms)
-    assert wall.trips[0].silence_s == pytest.approx(0.0255)
-    robot.fresh(26 * ms, ms + ms // 2)  # then the controller goes silent, the robot on time
-    assert not robot.check(36 * ms, 11 * ms + ms // 2, 0.0115)
-    assert robot.check(36 * ms + 1, 11 * ms + ms // 2 + 1, 0.0115)
-    assert robot.trips[0].silence_s == pytest.approx(0.010000001) and robot.excused == 1
-    with pytest.raises(ValueError, match="robot.*wall"):
+    with pytest.raises(ValueError, match="both.*robot.*wall"):
         Watchdog(timeout_ns=ms, clock="sim")
+
+
+def _dogs() -> dict[str, Watchdog]:
+    dogs = {c: Watchdog(timeout_ns=10_000_000, clock=c) for c in ("both", "robot", "wall")}
+    for dog in dogs.values():
+        dog.fresh(0, 0)
+    return dogs
+
+
+def test_a_long_stall_of_the_robots_own_process_trips_only_the_wall_clock():
+    """The robot's process stalls 25 ms of wall time between two ticks 0.5 ms apart on its
+    own clock (its pacer re-anchors): silent 0.5 ms on the robot's clock, 25.5 ms on the
+    wall clock.  Only the wall-clock watchdog trips; the default counts the excused
+    silence once."""
+    ms = 1_000_000
+    dogs = _dogs()
+    tripped = {c: d.check(25 * ms + ms // 2, ms // 2, 0.0005, late_ns=25 * ms)
+               for c, d in dogs.items()}
+    assert tripped == {"both": False, "robot": False, "wall": True}
+    assert dogs["wall"].trips[0].silence_s == pytest.approx(0.0255)
+    assert not dogs["both"].check(26 * ms, ms, 0.001)
+    assert dogs["both"].excused == 0  # counted when the silence ends, once
+    dogs["both"].fresh(26 * ms, ms)
+    assert dogs["both"].excused == 1 and not dogs["both"].trips
+
+
+def test_a_catch_up_burst_of_the_robot_trips_only_the_robot_clock():
+    """The robot's process stalls 4 ms, then runs the missed ticks back to back: 9.5 ms of
+    wall time after the last command its clock reads 10.5 ms.  Only the robot-clock watchdog
+    trips; then the controller goes silent with the robot on time and the default trips."""
+    ms = 1_000_000
+    dogs = _dogs()
+    tripped = {c: d.check(9 * ms + ms // 2, 10 * ms + ms // 2, 0.0105) for c, d in dogs.items()}
+    assert tripped == {"both": False, "robot": True, "wall": False}
+    both = dogs["both"]
+    both.fresh(10 * ms, 11 * ms)  # the controller answers; then it is silent
+    assert both.excused == 1
+    assert not both.check(20 * ms, 21 * ms + 1, 0.021)  # over on the robot's clock first
+    assert both.check(20 * ms + 1, 21 * ms + 1, 0.021)  # then on both: a trip
+    assert both.trips[0].silence_s == pytest.approx(0.010000001)
+    both.fresh(22 * ms, 23 * ms)
+    assert both.excused == 1  # the silence that tripped is not excused
 
 
 def test_histogram_percentiles_to_the_microsecond():

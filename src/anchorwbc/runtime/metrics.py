@@ -116,7 +116,7 @@ def format_report(report: dict) -> str:
              f"  state age used [ms]        p50 {_ms(age['p50_us'])}  p99 {_ms(age['p99_us'])}",
              f"  watchdog trips             {len(rob['trips'])} "
              f"({rob.get('watchdog_clock', 'wall')} clock; {rob.get('watchdog_excused', 0)} "
-             f"silences over the timeout on the wall clock only: the robot's own stalls)"
+             f"silences over the timeout on one clock only: the robot's own stalls)"
              + "".join(f"; at t = {t['robot_time']:.3f} s after {1e3 * t['silence_s']:.1f} ms "
                        f"of silence (the robot's tick "
                        f"{1e3 * t.get('robot_late_s', 0.0):.1f} ms late)" for t in rob["trips"]),

@@ -10,13 +10,17 @@ controllers' torque commands) τ is τ_ff exactly, bit for bit.
 :class:`Watchdog` -- armed by the first command; when no *fresh* command (a new sequence
 number) has arrived for ``timeout`` it trips: damping mode, logged with the robot time and
 how long the commands had been silent.  Damping holds until the robot restarts, unless
-``recover`` (then the next fresh command leaves it).  The silence is measured on the
-robot's own clock by default (``clock="robot"``: the simulated time, world ticks × the
-timestep), as a real robot's motor board measures it on its own clock.  A simulated robot's
-clock stops when its host process stalls (its pacer re-anchors instead of catching up), and
-during such a stall the robot publishes no state, so the controller has nothing to answer:
-the wall clock (``clock="wall"``) would charge the controller with the robot's own stall.
-A controller that stalls while the robot ticks on time is silent on both clocks alike.
+``recover`` (then the next fresh command leaves it).  The silence is measured on two
+clocks, the wall clock and the robot's own (the simulated time: world ticks × the
+timestep), and by default (``clock="both"``) the watchdog trips only when the commands have
+been silent for longer than the timeout on both.  Each clock alone would charge the
+controller with a stall of the *robot's* process: after a stall of more than a few ticks
+the robot's pacer re-anchors (its clock stopped meanwhile, and it published no state, so
+the controller had nothing to answer), which only the wall clock counts; after a shorter
+one it runs the missed ticks back to back, so its clock races ahead of the controller's
+answers, which only the robot's clock counts.  A controller that stalls while the robot
+ticks on time is silent on both clocks alike and trips the watchdog.  ``clock="wall"`` or
+``"robot"`` decides on that clock alone.
 
 Neither allocates per tick: the command in use is copied into fixed arrays when it changes,
 and the torque is computed in place.
@@ -95,18 +99,19 @@ class MotorModel:
 
 @dataclass
 class Trip:
-    """One watchdog trip: robot time [s], how long commands had been silent [s] on the
-    watchdog's clock and on the wall clock, and how late [s] the robot's own tick that saw
-    it started (a stall of the robot's process: no state was published meanwhile, so the
-    controller had nothing to answer)."""
+    """One watchdog trip: robot time [s], how long commands had been silent [s] as the
+    watchdog decides it, on the wall clock and on the robot's clock, and how late [s] the
+    robot's own tick that saw it started (a stall of the robot's process: no state was
+    published meanwhile, so the controller had nothing to answer)."""
 
     robot_time: float
     silence_s: float
     robot_late_s: float = 0.0  # how late the robot's own tick was (its process stalled)
     wall_silence_s: float = 0.0
+    robot_silence_s: float = 0.0
 
 
-WatchdogClock = Literal["robot", "wall"]
+WatchdogClock = Literal["both", "robot", "wall"]
 
 
 class Watchdog:
@@ -114,18 +119,18 @@ class Watchdog:
     (module docstring)."""
 
     def __init__(self, timeout_ns: int, recover: bool = False,
-                 clock: WatchdogClock = "robot") -> None:
-        if clock not in ("robot", "wall"):
-            raise ValueError(f"watchdog clock must be 'robot' or 'wall', got {clock!r}")
+                 clock: WatchdogClock = "both") -> None:
+        if clock not in ("both", "robot", "wall"):
+            raise ValueError(f"watchdog clock must be 'both', 'robot' or 'wall', got {clock!r}")
         self.timeout_ns, self.recover = int(timeout_ns), bool(recover)
-        self.on_robot_clock = clock == "robot"
+        self.clock = clock
         self.armed = False
         self.damping = False
         self.last_fresh_wall_ns = 0
         self.last_fresh_robot_ns = 0
         self.trips: list[Trip] = []
         self.recoveries = 0
-        self.excused = 0  # silences over the timeout on the wall clock only (robot stalls)
+        self.excused = 0  # silences over the timeout on one clock only that ended untripped
         self._excused_now = False
 
     def fresh(self, wall_ns: int, robot_ns: int) -> None:
@@ -133,6 +138,8 @@ class Watchdog:
         time ``robot_ns`` [ns]."""
         self.armed = True
         self.last_fresh_wall_ns, self.last_fresh_robot_ns = wall_ns, robot_ns
+        if self._excused_now:  # a silence over the timeout on one clock only, now over
+            self.excused += 1
         self._excused_now = False
         if self.damping and self.recover:
             self.damping = False
@@ -146,11 +153,13 @@ class Watchdog:
         if self.armed and not self.damping:
             wall = wall_ns - self.last_fresh_wall_ns
             robot = robot_ns - self.last_fresh_robot_ns
-            silence = robot if self.on_robot_clock else wall
-            if wall > self.timeout_ns >= silence and not self._excused_now:
-                self.excused += 1  # counted once per silence
-                self._excused_now = True
+            clock = self.clock
+            silence = min(wall, robot) if clock == "both" else robot if clock == "robot" else wall
+            if max(wall, robot) > self.timeout_ns >= silence:
+                self._excused_now = True  # counted when the silence ends without a trip
             if silence > self.timeout_ns:
                 self.damping = True
-                self.trips.append(Trip(robot_time, silence * 1e-9, late_ns * 1e-9, wall * 1e-9))
+                self._excused_now = False
+                self.trips.append(Trip(robot_time, silence * 1e-9, late_ns * 1e-9, wall * 1e-9,
+                                       robot * 1e-9))
         return self.damping

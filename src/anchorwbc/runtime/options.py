@@ -51,9 +51,10 @@ class RuntimeConfig:
 
     Safety (the simulated robot): ``timeout`` (watchdog: no fresh command for this long ->
     damping mode kp = 0, kd = ``damping_kd`` [N m s/rad], τ_ff = 0), ``watchdog_clock``
-    (``robot``, the default: the silence is measured in the simulated robot's own time, which
-    stops while its process stalls; ``wall``: on the host's wall clock, so a stall of the
-    robot's own process also trips it: :mod:`anchorwbc.runtime.motor`), ``recover`` (leave
+    (``both``, the default: it trips when the commands have been silent for longer than
+    ``timeout`` on the wall clock and on the simulated robot's own clock, so that a stall of
+    the robot's own process does not count against the controller; ``wall`` or ``robot``:
+    that clock alone: :mod:`anchorwbc.runtime.motor`), ``recover`` (leave
     damping when fresh commands return; default: damping holds), ``end_after_damping``
     (the simulated robot ends its run this long, simulated, after entering damping),
     ``latency_ticks`` (world ticks between a command's arrival and its use).
@@ -80,7 +81,7 @@ class RuntimeConfig:
     shared_clock: bool = True
     timeout: Positive = 0.010
     damping_kd: NonNegative = 10.0  # N m s/rad
-    watchdog_clock: Literal["robot", "wall"] = "robot"
+    watchdog_clock: Literal["both", "robot", "wall"] = "both"
     recover: bool = False
     end_after_damping: Positive = 2.0
     latency_ticks: NonNegativeInt = 0
