@@ -29,7 +29,7 @@ and the torque is computed in place.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -120,8 +120,9 @@ class Watchdog:
 
     def __init__(self, timeout_ns: int, recover: bool = False,
                  clock: WatchdogClock = "both") -> None:
-        if clock not in ("both", "robot", "wall"):
-            raise ValueError(f"watchdog clock must be 'both', 'robot' or 'wall', got {clock!r}")
+        if clock not in get_args(WatchdogClock):
+            raise ValueError(f"watchdog clock must be one of {get_args(WatchdogClock)}, got "
+                             f"{clock!r}")
         self.timeout_ns, self.recover = int(timeout_ns), bool(recover)
         self.clock = clock
         self.armed = False

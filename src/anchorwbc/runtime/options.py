@@ -14,11 +14,12 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import Field, TypeAdapter, ValidationError
 
 from anchorwbc.config.run_config import ConfigError, strict_json
+from anchorwbc.runtime.motor import WatchdogClock
 from anchorwbc.types import NonNegative, NonNegativeInt, Positive
 
 DomainId = Annotated[int, Field(ge=0, le=232)]  # DDS domain ids (RTPS port mapping)
@@ -81,7 +82,7 @@ class RuntimeConfig:
     shared_clock: bool = True
     timeout: Positive = 0.010
     damping_kd: NonNegative = 10.0  # N m s/rad
-    watchdog_clock: Literal["both", "robot", "wall"] = "both"
+    watchdog_clock: WatchdogClock = "both"
     recover: bool = False
     end_after_damping: Positive = 2.0
     latency_ticks: NonNegativeInt = 0
