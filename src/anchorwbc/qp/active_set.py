@@ -107,6 +107,20 @@ class _WorkingSet:
         return np.array_equal(self.index, other.index) and np.array_equal(self.side, other.side)
 
 
+def _candidate(hinv: InverseHessian, stack: np.ndarray, g: np.ndarray, ws: _WorkingSet,
+               b: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """The range-space candidate of working set ``ws`` (limits ``b``): its rows A_W, the
+    Cholesky factor of S = A_W H⁻¹ A_Wᵀ, x, y = g + A_Wᵀν and ν (module
+    :mod:`~anchorwbc.qp.range_space`); None if S is not positive definite."""
+    a = stack[ws.index]
+    s, ahg = hinv.quad(a, g)
+    chol, nu, info = _dposv(s, -b - ahg, lower=1)
+    if info != 0:
+        return None
+    y = g + a.T.dot(nu)
+    return a, chol, hinv.solution(y, nu), y, nu
+
+
 class ActiveSetWarmStart:
     """Wraps ``inner`` with the verified active-set warm start (see the module docstring).
 
@@ -208,13 +222,10 @@ class ActiveSetWarmStart:
             if not np.isfinite(b).all():  # a bound that was active has become infinite
                 ws = ws.without(~np.isfinite(b), size)
                 b = flat[ws.limit]
-            a = stack[ws.index]
-            s, ahg = hinv.quad(a, g)
-            chol, nu, info = _dposv(s, -b - ahg, lower=1)
-            if info != 0:
+            cand = _candidate(hinv, stack, g, ws, b)
+            if cand is None:
                 return None
-            y = g + a.T.dot(nu)
-            x = hinv.solution(y, nu)
+            a, chol, x, y, nu = cand
             verdict = self._verify(p, stack, limits, x, y, b, nu, ws)
             if verdict is not None and verdict.same_as(ws):
                 # right set, not accurate enough: refine once, else solve cold
@@ -262,13 +273,11 @@ class ActiveSetWarmStart:
         b = limits.reshape(-1)[ws.limit]
         if not np.isfinite(b).all():
             return None
-        a = stack[ws.index]
-        s, ahg = hinv.quad(a, p.g)
-        chol, nu, info = _dposv(s, -b - ahg, lower=1)
-        if info != 0:
+        cand = _candidate(hinv, stack, p.g, ws, b)
+        if cand is None:
             return None
-        y = p.g + a.T.dot(nu)
-        return self._refine(p, hinv, a, b, chol, hinv.solution(y, nu), y, nu, ws)
+        a, chol, x, y, nu = cand
+        return self._refine(p, hinv, a, b, chol, x, y, nu, ws)
 
     def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
         """:meth:`_warm` for the structured Hessian by the kernels
