@@ -107,6 +107,7 @@ def warmup() -> float:
         from anchorwbc.kernels import (  # noqa: PLC0415 - numba
             active_set,
             certificates,
+            cost,
             inekf,
             qp_rows,
             tasks,
@@ -117,4 +118,5 @@ def warmup() -> float:
         qp_rows.warmup()
         active_set.warmup()
         tasks.warmup()
+        cost.warmup()
     return time.perf_counter() - t0

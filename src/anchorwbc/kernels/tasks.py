@@ -33,6 +33,18 @@ def swing_acceleration(pos_des: np.ndarray, vel_des: np.ndarray, acc_des: np.nda
                        pos: np.ndarray, rot: np.ndarray, vel: np.ndarray, jdot_v: np.ndarray,
                        kp: float, kd: float, kp_rot: float, kd_rot: float) -> np.ndarray:
     b = np.empty(6)
+    swing_acceleration_into(b, pos_des, vel_des, acc_des, rot_des, ang_vel_des, ang_acc_des,
+                            pos, rot, vel, jdot_v, kp, kd, kp_rot, kd_rot)
+    return b
+
+
+@jit
+def swing_acceleration_into(b: np.ndarray, pos_des: np.ndarray, vel_des: np.ndarray,
+                            acc_des: np.ndarray, rot_des: np.ndarray, ang_vel_des: np.ndarray,
+                            ang_acc_des: np.ndarray, pos: np.ndarray, rot: np.ndarray,
+                            vel: np.ndarray, jdot_v: np.ndarray, kp: float, kd: float,
+                            kp_rot: float, kd_rot: float) -> None:
+    """:func:`swing_acceleration` into ``b`` (6,) (called from kernels only)."""
     err = blas.rotation_error(rot_des, rot)
     for i in range(3):
         b[i] = kp * (pos_des[i] - pos[i]) + kd * (vel_des[i] - vel[i])
@@ -42,17 +54,24 @@ def swing_acceleration(pos_des: np.ndarray, vel_des: np.ndarray, acc_des: np.nda
         b[3 + i] += ang_acc_des[i]
     for i in range(6):
         b[i] -= jdot_v[i]
-    return b
 
 
 @jit
 def orientation_acceleration(rot_des: np.ndarray, rot: np.ndarray, ang_vel: np.ndarray,
                              ang_jdot_v: np.ndarray, kp: float, kd: float) -> np.ndarray:
-    err = blas.rotation_error(rot_des, rot)
     acc = np.empty(3)
+    orientation_acceleration_into(acc, rot_des, rot, ang_vel, ang_jdot_v, kp, kd)
+    return acc
+
+
+@jit
+def orientation_acceleration_into(acc: np.ndarray, rot_des: np.ndarray, rot: np.ndarray,
+                                  ang_vel: np.ndarray, ang_jdot_v: np.ndarray, kp: float,
+                                  kd: float) -> None:
+    """:func:`orientation_acceleration` into ``acc`` (3,) (called from kernels only)."""
+    err = blas.rotation_error(rot_des, rot)
     for i in range(3):
         acc[i] = kp * err[i] - (kd * ang_vel[i] + ang_jdot_v[i])
-    return acc
 
 
 @jit

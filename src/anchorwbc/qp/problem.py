@@ -24,6 +24,7 @@ import numpy as np
 
 from anchorwbc.qp.constraints.base import BoundConstraint, Constraint
 from anchorwbc.qp.context import QPContext
+from anchorwbc.qp.fused_cost import FusedCost
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPProblem
 from anchorwbc.qp.tasks.base import Task
@@ -55,6 +56,8 @@ class WholeBodyQP:
         self._first = True
         self._diag_key: tuple | None = None
         self._cost_rows: dict[tuple, tuple] = {}  # term structure -> buffers (_cost_buffers)
+        # the default task set's cost in one compiled call, when it qualifies (else None)
+        self.fused = FusedCost.for_tasks(self.tasks, layout)
         self.problem = QPProblem.allocate(layout.n, equality, num_cost_rows=0)
 
     def assemble(self, ctx: QPContext) -> QPProblem:
@@ -74,9 +77,17 @@ class WholeBodyQP:
         The rows R, their scales √(2w) and the stacked targets live in buffers kept per term
         structure (which tasks contribute rows, on which columns, how many): each task
         rewrites its own block every step and the rest of its rows stays zero, like the
-        constraint blocks."""
+        constraint blocks.  :attr:`fused` writes the same arrays for the default task set
+        (:mod:`anchorwbc.qp.fused_cost`) where it applies."""
         g = p.g
         g.fill(0.0)
+        fused = self.fused.terms(ctx) if self.fused is not None else None
+        if fused is not None:
+            key, diag_terms, args = fused
+            rows, scale, target, _ = self._buffers(key, p.n)
+            self.fused.write(g, rows, target, scale, args)
+            self._finish_cost(p, rows, diag_terms)
+            return
         terms = []
         diag_terms = []
         for task in self.tasks:
@@ -94,20 +105,28 @@ class WholeBodyQP:
             else:
                 terms.append((cols, a, b, w2))
         key = tuple((cols.start, cols.stop, a.shape[0], w2) for cols, a, _, w2 in terms)
-        buffers = self._cost_rows.get(key)
-        if buffers is None:
-            buffers = self._cost_rows[key] = _cost_buffers(key, p.n)
-        rows, scale, target, spans = buffers
+        rows, scale, target, spans = self._buffers(key, p.n)
         for (i, j, sw), (cols, a, b, _) in zip(spans, terms, strict=True):
             np.multiply(a, sw, out=rows[i:j, cols])
             target[i:j] = b
         if terms:  # g −= Σ 2w Aᵀb = Rᵀ (√(2w) b)
             g -= rows.T.dot(scale * target)
+        self._finish_cost(p, rows, tuple(diag_terms))
+
+    def _buffers(self, key: tuple, n: int) -> tuple:
+        """The buffers of one term structure (:func:`_cost_buffers`), made on first use."""
+        buffers = self._cost_rows.get(key)
+        if buffers is None:
+            buffers = self._cost_rows[key] = _cost_buffers(key, n)
+        return buffers
+
+    def _finish_cost(self, p: QPProblem, rows: np.ndarray, key: tuple) -> None:
+        """R into the problem; the diagonal D from the identity terms ``key`` of (start,
+        stop, 2w)."""
         p.h_rows = rows
-        key = tuple(diag_terms)
         if key != self._diag_key:  # the diagonal only changes with the identity terms
             p.h_diag.fill(0.0)
-            for start, stop, w2 in diag_terms:
+            for start, stop, w2 in key:
                 p.h_diag[start:stop] += w2
             self._diag_key = key
 

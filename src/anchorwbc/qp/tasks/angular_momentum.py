@@ -31,7 +31,7 @@ class AngularMomentumTask:
             return None
         com = model.com
         if kernels.ENABLED and _tasks.AVAILABLE:
-            offsets, rows = _arm_blocks(model, lay)
+            offsets, rows = arm_blocks(model, lay)
             foot_pos = np.array([model.feet[side].pos for side in lay.stance])
             return (lay.f, _tasks.contact_moment_rows(offsets, rows, foot_pos, com),
                     -self.gain * model.angular_momentum)
@@ -40,7 +40,7 @@ class AngularMomentumTask:
         return lay.f, skew_row(arms), -self.gain * model.angular_momentum
 
 
-def _arm_blocks(model, lay) -> tuple[np.ndarray, np.ndarray]:
+def arm_blocks(model, lay) -> tuple[np.ndarray, np.ndarray]:
     """(the model's stacked contact-point offsets, each stance foot's rows in it (k, 2)) for
     :func:`anchorwbc.kernels.tasks.contact_moment_rows`; cached on the model per stance."""
     cache = model.__dict__.setdefault("_arm_blocks", {})
