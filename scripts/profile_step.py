@@ -5,7 +5,9 @@ chosen controller, then replays the last ``STEPS`` recorded states through the s
 controller, calling the phases of ``WholeBodyController.step`` one by one with a clock
 around each: the model update, the controller's ``prepare`` (references, interface
 terms), the task residuals and cost accumulation, each constraint block, the bounds, the
-solve, the torques and ``finish`` (certificates).  Medians and p90 in µs.
+solve, the torques and ``finish`` (certificates).  Medians and p90 in µs.  Where the
+default blocks are filled by one compiled call (:mod:`anchorwbc.qp.fused_rows`) that call
+is one phase; ``ANCHORWBC_KERNELS=numpy`` shows the blocks one by one.
 
 Run: ``python scripts/profile_step.py [proposed|standard]`` (~10 s).  The timings of the
 replay are a little lower than ``anchorwbc bench``'s closed-loop ones (no world step
@@ -62,14 +64,18 @@ def profile(ctrl, states: list) -> dict[str, list[float]]:
         t3 = clock()
         qp._assemble_cost(ctx, p)
         t4 = clock()
-        for con, rows in qp._blocks:
-            ta = clock()
-            con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], False)
-            add(f"constraint: {con.name}", clock() - ta)
-        t5 = clock()
-        for bound in qp.bounds:
-            bound.fill_bounds(ctx, p.lb, p.ub)
-        t6 = clock()
+        if qp.fused_rows is not None and qp.fused_rows.fill(ctx, p):
+            t5 = t6 = clock()
+            add("constraints + bounds (one call, qp/fused_rows.py)", t5 - t4)
+        else:
+            for con, rows in qp._blocks:
+                ta = clock()
+                con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], False)
+                add(f"constraint: {con.name}", clock() - ta)
+            t5 = clock()
+            for bound in qp.bounds:
+                bound.fill_bounds(ctx, p.lb, p.ub)
+            t6 = clock()
         result = ctrl.solver.solve(p)
         t7 = clock()
         qp.torques(ctx, result.x)

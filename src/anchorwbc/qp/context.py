@@ -72,7 +72,7 @@ class QPContext:
         right-hand-side parts are the caller's)."""
         lay, model = self.layout, self.model
         if kernels.ENABLED:
-            src, dst = _foot_blocks(model, lay)
+            src, dst = foot_blocks(model, lay)
             qp_rows.dynamics_rows(rows, model.M, model.corner_jac, dofs.start, lay.qdd.start,
                                   src, dst)
             return
@@ -104,6 +104,11 @@ class QPContext:
         self._tau_map = (t, t0)
         return self._tau_map
 
+    def set_tau_map(self, t: np.ndarray, t0: np.ndarray) -> None:
+        """Record (T, t0) of :meth:`tau_affine` written elsewhere (the torque-limit rows
+        filled by :mod:`anchorwbc.qp.fused_rows`)."""
+        self._tau_map = (t, t0)
+
     def torques(self, x: np.ndarray) -> np.ndarray:
         """Joint torques τ = T x + t0 [N m] of a solution x (:meth:`tau_affine`; x[τ]
         itself when τ is a decision variable)."""
@@ -114,7 +119,7 @@ class QPContext:
         return t.dot(x) + t0
 
 
-def _foot_blocks(model: NominalModel, lay: VariableLayout) -> tuple[np.ndarray, np.ndarray]:
+def foot_blocks(model: NominalModel, lay: VariableLayout) -> tuple[np.ndarray, np.ndarray]:
     """(rows of each stance foot in ``model.corner_jac`` (k, 2), its first force column (k,))
     for :func:`anchorwbc.kernels.qp_rows.dynamics_rows`; cached on the model per layout."""
     cache = model.__dict__.setdefault("_foot_blocks", {})

@@ -25,6 +25,7 @@ import numpy as np
 from anchorwbc.qp.constraints.base import BoundConstraint, Constraint
 from anchorwbc.qp.context import QPContext
 from anchorwbc.qp.fused_cost import FusedCost
+from anchorwbc.qp.fused_rows import FusedRows
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPProblem
 from anchorwbc.qp.tasks.base import Task
@@ -58,15 +59,19 @@ class WholeBodyQP:
         self._cost_rows: dict[tuple, tuple] = {}  # term structure -> buffers (_cost_buffers)
         # the default task set's cost in one compiled call, when it qualifies (else None)
         self.fused = FusedCost.for_tasks(self.tasks, layout)
+        # the default constraint blocks' per-step entries in one compiled call (else None)
+        self.fused_rows = FusedRows.for_blocks(self._blocks, self.bounds, layout)
         self.problem = QPProblem.allocate(layout.n, equality, num_cost_rows=0)
 
     def assemble(self, ctx: QPContext) -> QPProblem:
         p = self.problem
         self._assemble_cost(ctx, p)
         first = self._first
+        self._first = False
+        if not first and self.fused_rows is not None and self.fused_rows.fill(ctx, p):
+            return p
         for con, rows in self._blocks:
             con.fill(ctx, p.C[rows], p.cl[rows], p.cu[rows], first)
-        self._first = False
         for bound in self.bounds:  # like the rows: the same entries every step
             bound.fill_bounds(ctx, p.lb, p.ub)
         return p

@@ -48,7 +48,7 @@ class FrictionConstraint:
             hi[:n_pyr] = 0.0
         f_foot = self.foot_force_factor * ctx.model.mass * GRAVITY
         for k, side in enumerate(lay.stance):
-            load = _load(ctx, side)
+            load = contact_load(ctx, side)
             hi[n_pyr + k] = f_foot * load / (1.0 - load) if load < 1.0 else np.inf
 
     def _write_rows(self, lay: VariableLayout, rows: np.ndarray) -> None:
@@ -68,9 +68,10 @@ class FrictionConstraint:
     def fill_bounds(self, ctx: QPContext, lb: np.ndarray, ub: np.ndarray) -> None:
         for side in ctx.layout.stance:
             fz = ctx.layout.normal_forces(side)
-            lb[fz] = self.fz_min * _load(ctx, side)
+            lb[fz] = self.fz_min * contact_load(ctx, side)
             ub[fz] = self.fz_max
 
 
-def _load(ctx: QPContext, side: str) -> float:
+def contact_load(ctx: QPContext, side: str) -> float:
+    """The stance foot's contact-blending weight ``load`` of the step, clipped to [0, 1]."""
     return min(max(float(ctx.ref.load.get(side, 1.0)), 0.0), 1.0)
