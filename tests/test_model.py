@@ -207,3 +207,33 @@ def test_copies_and_pickles_keep_outputs_linked(model):
                                               getattr(model.feet[s], k))
         np.testing.assert_array_equal(clone.J, model.J)
         np.testing.assert_array_equal(clone.bias, model.bias)
+
+
+def test_compiled_last_stage_equals_numpy_bit_for_bit(model):
+    """The update's NumPy stage in one kernel (anchorwbc.kernels.model_terms) writes the
+    very bits of the NumPy calls, at random states (both feet's corners, the centroidal
+    rows and momenta, τ_g, D v, the frames' J v and J̇ v)."""
+    from anchorwbc import kernels
+    from anchorwbc.kernels import model_terms
+
+    if not (kernels.ENABLED and model_terms.AVAILABLE):
+        import pytest
+
+        pytest.skip("numba kernels off or NumPy's BLAS not found")
+    assert model._tail_args is not None
+    rng = np.random.default_rng(7)
+    outputs = ("_kin_v", "_cmap", "_centroidal", "_momenta", "_tau_g", "_damping",
+               "_offsets", "_corner_map", "_corner_jac")
+    args = model._tail_args
+    try:
+        for _ in range(20):
+            q, v = random_state(model, rng)
+            model._tail_args = args
+            model.update(q, v)
+            compiled = [getattr(model, k).copy() for k in outputs]
+            model._tail_args = None
+            model.update(q, v)
+            for name, a in zip(outputs, compiled, strict=True):
+                assert np.array_equal(a, getattr(model, name)), name
+    finally:
+        model._tail_args = args

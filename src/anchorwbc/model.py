@@ -37,7 +37,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.constants import GRAVITY, SIDES
+from anchorwbc.kernels import model_terms as _terms
 from anchorwbc.robots.mjcf import joint_dof_indices, nominal_qpos
 from anchorwbc.robots.robot import Robot
 
@@ -183,6 +185,21 @@ class NominalModel:
         self._qpos, self._qvel, self._qfrc_bias = d.qpos, d.qvel, d.qfrc_bias
         self._com = d.subtree_com[self.root]
         self._root_pos, self._root_xmat = d.xpos[self.root], d.xmat[self.root]
+        self._tail_args = self._kernel_args()
+
+    def _kernel_args(self) -> tuple | None:
+        """The arguments of :func:`anchorwbc.kernels.model_terms.model_tail` (views updated
+        in place), or None where NumPy does the update's last stage (kernels off, or one
+        contact point per foot: NumPy multiplies a row by another path)."""
+        if not (kernels.ENABLED and _terms.AVAILABLE and self.points_per_foot > 1
+                and len(self._corners_local) == 2):
+            return None
+        (c0, r0), (c1, r1) = self._corners_local
+        return (self.v, self._kin, self._kin_v, self._com, self._root_pos, self._root_xmat,
+                self._r_rot, self._cmap_select, self._cmap, self._M_base, self._centroidal,
+                self._momenta, self.mass * GRAVITY, self._tau_g, self.damping_diag,
+                self._damping, c0, r0, c1, r1, self._offsets, self._corner_map, self._cm_idx,
+                self._cm_src, self._cm_sign, self._sole_jacs, self._corner_jac)
 
     def _setup_contacts(self, nv: int) -> None:
         """Buffers of the soles' contact corners.
@@ -271,6 +288,9 @@ class NominalModel:
         for jac, obj, jacp, jacr, jdotp, jdotr, point, body in self._frame_args:
             jac(m, d, jacp, jacr, obj)  # mj_jacSite / mj_jacBody: mj_jac at the frame origin
             jac_dot(m, d, jdotp, jdotr, point, body)
+        if self._tail_args is not None:  # the rest in one kernel call, bit-identical
+            _terms.model_tail(*self._tail_args)
+            return
         dot(self._kin, self.v, out=self._kin_v)  # every frame's J v and J̇ v
         np.subtract(self._com, self._root_pos, out=self._r)
         copyto(self._rot, self._root_xmat)

@@ -109,6 +109,7 @@ def warmup() -> float:
             certificates,
             cost,
             inekf,
+            model_terms,
             qp_rows,
             tasks,
         )
@@ -119,4 +120,5 @@ def warmup() -> float:
         active_set.warmup()
         tasks.warmup()
         cost.warmup()
+        model_terms.warmup()
     return time.perf_counter() - t0
