@@ -171,6 +171,40 @@ def test_warm_start_compiled_equals_numpy(monkeypatch):
         assert _close(a, b)
 
 
+@pytest.mark.parametrize("zero_diag", [False, True])
+def test_warm_first_call_equals_the_two_kernels(monkeypatch, zero_diag):
+    """The one-call warm path (``warm_first``) answers as the NumPy form, also when a zero
+    in D sends it to the NumPy form (status 4) and when the first candidate is rejected
+    (a bound moved: the corrections run on the two kernels)."""
+    from anchorwbc.qp.active_set import ActiveSetWarmStart
+    from anchorwbc.qp.solver import DaqpSolver, QPProblem
+
+    n, m_eq, m_in, r = 12, 3, 10, 5
+    results = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        rng = np.random.default_rng(5)
+        equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
+        p = QPProblem.allocate(n, equality, num_cost_rows=r)
+        p.h_diag[:] = rng.uniform(0.5, 2.0, n)
+        if zero_diag:
+            p.h_diag[3] = 0.0  # H = D + RᵀR stays positive definite through R
+        p.C[:] = rng.standard_normal((m_eq + m_in, n))
+        p.h_rows = rng.standard_normal((r, n))
+        solver, out = ActiveSetWarmStart(DaqpSolver()), []
+        for k in range(30):
+            p.g[:] = rng.standard_normal(n) * (3.0 if k % 7 == 6 else 0.01) + 1.0
+            c0 = p.C @ np.ones(n)
+            p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
+            p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + 0.05
+            out.append(solver.solve(p).x.copy())
+        results[mode] = (out, solver.warm_hits, solver.corrected, solver.cold_solves)
+    assert results[True][1:] == results[False][1:]
+    assert results[True][1] > 5 and results[True][2] + results[True][3] > 1
+    for a, b in zip(results[True][0], results[False][0], strict=True):
+        assert _close(a, b)
+
+
 @pytest.mark.parametrize("points", [4, 8])
 def test_contact_moment_rows_equal_skew_row(points):
     from anchorwbc.kernels import tasks

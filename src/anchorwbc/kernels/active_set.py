@@ -155,6 +155,13 @@ def woodbury(h_rows: np.ndarray, h_diag: np.ndarray, g: np.ndarray,
              ) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
     """(ok, D⁻¹, Qᵀ (n, r), Q g) of H = diag(h_diag) + h_rowsᵀ h_rows; ok is False when K is
     not positive definite."""
+    return _woodbury(h_rows, h_diag, g)
+
+
+@jit
+def _woodbury(h_rows: np.ndarray, h_diag: np.ndarray, g: np.ndarray,
+              ) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`woodbury` (called from kernels only)."""
     dinv = 1.0 / h_diag
     rd = h_rows * dinv  # R D⁻¹ (r, n)
     cap = blas.mm(rd, False, h_rows, True)
@@ -177,6 +184,18 @@ def candidate(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.
     """The working set's candidate and its verdict: (status, x, accepted, active, side);
     status 0: solved, 1: S not positive definite, 2: a limit of W is infinite (nothing
     solved)."""
+    return _candidate(stack, flat, lower, upper, index, limit, sign, side, g, dinv, qt, qg,
+                      h_rows, h_diag, tol, residual_rtol, dual_rtol, stationarity_rtol)
+
+
+@jit
+def _candidate(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+               index: np.ndarray, limit: np.ndarray, sign: np.ndarray, side: np.ndarray,
+               g: np.ndarray, dinv: np.ndarray, qt: np.ndarray, qg: np.ndarray,
+               h_rows: np.ndarray, h_diag: np.ndarray, tol: float, residual_rtol: float,
+               dual_rtol: float, stationarity_rtol: float,
+               ) -> tuple[int, np.ndarray, bool, np.ndarray, np.ndarray]:
+    """:func:`candidate` (called from kernels only)."""
     k, n = index.shape[0], stack.shape[1]
     b = np.empty(k)
     for i in range(k):
@@ -202,6 +221,32 @@ def candidate(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.
     return 0, x, ok, active, sides
 
 
+@jit
+def warm_first(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+               index: np.ndarray, limit: np.ndarray, sign: np.ndarray, side: np.ndarray,
+               g: np.ndarray, h_rows: np.ndarray, h_diag: np.ndarray, tol: float,
+               residual_rtol: float, dual_rtol: float, stationarity_rtol: float,
+               x_out: np.ndarray) -> tuple[int, bool]:
+    """:func:`woodbury` then :func:`candidate` of the working set in one call, for the
+    common case that the previous working set is right: (status, accepted) with x written
+    into ``x_out``.  Status as :func:`candidate`'s, and 3: K not positive definite, 4: D
+    not positive (the NumPy form then decides).  The correction steps after a rejection
+    are the caller's (by the two kernels, which give the same bits)."""
+    for i in range(h_diag.shape[0]):
+        if not h_diag[i] > 0.0:
+            return 4, False
+    ok, dinv, qt, qg = _woodbury(h_rows, h_diag, g)
+    if not ok:
+        return 3, False
+    status, x, accepted, _, _ = _candidate(stack, flat, lower, upper, index, limit, sign,
+                                           side, g, dinv, qt, qg, h_rows, h_diag, tol,
+                                           residual_rtol, dual_rtol, stationarity_rtol)
+    if status == 0:
+        for i in range(x.shape[0]):
+            x_out[i] = x[i]
+    return status, accepted
+
+
 def warmup() -> None:
     z = np.zeros(3)
     kkt_verdict(z, z - 1.0, z + 1.0, np.array([0], np.int64), np.zeros(1), np.ones(1),
@@ -215,3 +260,5 @@ def warmup() -> None:
         index = np.array([4, 5], np.int64)
         candidate(stack, flat, flat[:7], flat[7:], index, index, np.zeros(2), np.ones(2), g,
                   dinv, qt, qg, rows, diag, 1e-6, 1e-8, 1e-9, 1e-9)
+        warm_first(stack, flat, flat[:7], flat[7:], index, index, np.zeros(2), np.ones(2), g,
+                   rows, diag, 1e-6, 1e-8, 1e-9, 1e-9, np.empty(4))

@@ -144,6 +144,7 @@ class ActiveSetWarmStart:
         self._sets: dict[int, _WorkingSet] = {}
         self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
         self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
+        self._stacks: dict[int, tuple] = {}  # a problem's stack and limit views (_views)
         # counters: solves accepted from the previous set, after corrections, and cold
         # (of which ``skipped`` without a warm attempt, see the module docstring); a solve
         # accepted after refinement counts in ``refined`` as well as in the first two
@@ -155,6 +156,7 @@ class ActiveSetWarmStart:
 
     def reset(self) -> None:
         self._sets.clear()
+        self._stacks.clear()
         self._misses.clear()
         self._pending.clear()
 
@@ -210,6 +212,10 @@ class ActiveSetWarmStart:
     def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
         if kernels.ENABLED and _kernel_fits(p, ws):
             return self._warm_compiled(p, ws)
+        return self._warm_numpy(p, ws)
+
+    def _warm_numpy(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        """The warm path in NumPy (the reference form of the compiled one)."""
         hinv = InverseHessian(p)
         if not hinv.ok:
             return None
@@ -280,7 +286,34 @@ class ActiveSetWarmStart:
         return self._refine(p, hinv, a, b, chol, x, y, nu, ws)
 
     def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
-        """:meth:`_warm` for the structured Hessian by the kernels
+        """:meth:`_warm` for the structured Hessian by the kernels (bit-identical): first
+        :func:`~anchorwbc.kernels.active_set.warm_first`, the common case of the previous
+        working set accepted in one call; otherwise (D not positive: the NumPy form)
+        :meth:`_warm_corrected`."""
+        stack, flat, lower, upper = self._views(p)
+        x = np.empty(p.n)
+        status, accepted = _kkt.warm_first(
+            stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side, p.g, p.h_rows,
+            p.h_diag, self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol, x)
+        if status == 0 and accepted:
+            return self._accept(p, ws, 0, x)
+        if status == 3:  # K = I + R D⁻¹ Rᵀ not positive definite
+            return None
+        if status == 4:  # D not positive: the NumPy form (as _kernel_fits would say)
+            return self._warm_numpy(p, ws)
+        return self._warm_corrected(p, ws)
+
+    def _views(self, p: QPProblem) -> tuple[np.ndarray, ...]:
+        """(G, flat limits, lower, upper) of an allocated problem, kept while it keeps its
+        arrays."""
+        views = self._stacks.get(id(p))
+        if views is None or views[0] is not p.G or views[1] is not p.limits:
+            lower, upper = p.limits
+            views = self._stacks[id(p)] = (p.G, p.limits, p.limits.reshape(-1), lower, upper)
+        return views[0], views[2], views[3], views[4]
+
+    def _warm_corrected(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+        """The compiled warm path with corrections of the working set, by the kernels
         :func:`~anchorwbc.kernels.active_set.woodbury` and
         :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical)."""
         ok, dinv, qt, qg = _kkt.woodbury(p.h_rows, p.h_diag, p.g)
@@ -384,7 +417,7 @@ def _kernel_fits(p: QPProblem, ws: _WorkingSet) -> bool:
     rows = p.h_rows
     return (_blas.AVAILABLE and p.structured and rows.ndim == 2 and rows.shape[0] > 1
             and p.n > 1 and rows.flags.c_contiguous and p.G is not None
-            and ws.neq > 1 and bool(p.h_diag.min() > 0.0))
+            and ws.neq > 1)  # D ≻ 0: checked by warm_first (status 4)
 
 
 def _us(t0: float) -> float:
