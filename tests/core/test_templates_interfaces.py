@@ -58,3 +58,31 @@ def test_energy_shaping_interface_eq8(model):
     np.testing.assert_allclose(jbar_t @ model.tau_g, [0, 0, model.mass * 9.81], atol=1e-8)
     with pytest.raises(ValueError):
         EnergyShapingInterface(kd=-1.0).kd_diag(model.nv)
+
+
+def test_compiled_interface_terms_equal_numpy_bit_for_bit(recorded):
+    """The proposed controller's prepare by one kernel (anchorwbc.kernels.interface) gives
+    the NumPy form's u2_des (4), a and B of (8), J̄ᵀ and J̄ᵀB to the last bit, in the same
+    layouts, on the recorded walk."""
+    from anchorwbc.config import walk_tree
+    from anchorwbc.scenarios.walk import build_walk
+
+    ctrl = build_walk(walk_tree(controller="proposed"))[1]
+    if not ctrl._fused_prepare:
+        pytest.skip("numba kernels off or NumPy's BLAS not found")
+    q, v, t, *_ = recorded[0]
+    ctrl.reset(q, v, t)
+    for q, v, _t, ref, x2 in recorded[::5]:
+        ctrl.com_model.x2 = x2
+        ctrl.model.update(q, v)
+        out = []
+        for fused in (True, False):
+            ctrl._fused_prepare = fused
+            targets, terms = ctrl.prepare(ref)
+            out.append((targets.u2_des, terms.uv_a, terms.uv_B, terms.jbar_t,
+                        terms.jbar_uv_B, ctrl._e, ctrl._jbar))
+        ctrl._fused_prepare = True
+        for a, b in zip(*out, strict=True):
+            assert np.array_equal(a, b)
+            assert a.flags.c_contiguous == b.flags.c_contiguous
+            assert a.flags.f_contiguous == b.flags.f_contiguous

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import mujoco
 import numpy as np
 
 from anchorwbc import certificates as cert
@@ -27,6 +28,7 @@ from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import TaskWeights, WbcConfig, WholeBodyController
 from anchorwbc.interfaces import EnergyShapingInterface, check_hurwitz, lip_interface
 from anchorwbc.kernels import certificates as _cert_kernels
+from anchorwbc.kernels import interface as _iface_kernels
 from anchorwbc.model import NominalModel
 from anchorwbc.qp.constraints import (
     InterfaceConstraint,
@@ -84,6 +86,9 @@ class ProposedController(WholeBodyController):
         self.alpha_bounds: cert.AlphaBounds | None = None
         self._full = self.config.formulation == "full"
         self._compiled = False  # certificate kernels usable this step (set by prepare)
+        # the interface terms by one kernel call (bit-identical to prepare's NumPy form)
+        self._fused_prepare = (kernels.ENABLED and _iface_kernels.AVAILABLE
+                               and _cert_kernels.AVAILABLE and model.J.flags.c_contiguous)
 
     # -- QP structure -------------------------------------------------------------------
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
@@ -127,6 +132,8 @@ class ProposedController(WholeBodyController):
 
     def prepare(self, ref: ControlReference) -> tuple[StepTargets, InterfaceTerms]:
         """u2_des of (4) and the interface (8)'s terms at this step's state."""
+        if self._fused_prepare:
+            return self._prepare_compiled(ref)
         model = self.model
         x2 = self.com_model.x2
         self._x2 = x2.copy()
@@ -143,6 +150,27 @@ class ProposedController(WholeBodyController):
                           and jbar_t.flags.c_contiguous and uv_b.flags.f_contiguous
                           and model.J.flags.c_contiguous and model.M.flags.c_contiguous)
         return StepTargets(u2_des=self._u2_des), terms
+
+    def _prepare_compiled(self, ref: ControlReference) -> tuple[StepTargets, InterfaceTerms]:
+        """:meth:`prepare` by :func:`anchorwbc.kernels.interface.interface_terms` (the same
+        bits, the same layouts; M⁻¹Jᵀ by MuJoCo's sparse factor first)."""
+        model, nv = self.model, self.model.nv
+        x2 = self.com_model.x2
+        self._x2 = x2.copy()
+        minv_jt = np.empty((3, nv))
+        mujoco.mj_solveM(model.model, model.data, minv_jt, model.J)  # (M⁻¹Jᵀ)ᵀ
+        e, u2_des, uv_a = np.empty(3), np.empty(3), np.empty(nv)
+        uv_bt, jbar_t, jb_b = np.empty((3, nv)), np.empty((3, nv)), np.empty((3, 3))
+        _iface_kernels.interface_terms(
+            x2, np.asarray(ref.p_lip, dtype=float), np.asarray(ref.v_lip, dtype=float),
+            self.gain, model.com, model.tau_g, model.J, model.v, self.kd,
+            2.0 * self.interface.kappa, minv_jt, model.mass, e, u2_des, uv_a, uv_bt, jbar_t,
+            jb_b)
+        self._e, self._u2_des, self._jb_b = e, u2_des, jb_b
+        self._jbar = jbar_t.T
+        self._compiled = True  # the certificate kernels' layouts, as checked in prepare
+        return (StepTargets(u2_des=u2_des),
+                InterfaceTerms(uv_a, uv_bt.T, jbar_t, self.kd, jb_b))
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
         u2 = x[ctx.layout.u2].copy() if result.ok else self._u2_des.copy()

@@ -109,6 +109,7 @@ def warmup() -> float:
             certificates,
             cost,
             inekf,
+            interface,
             model_terms,
             qp_rows,
             tasks,
@@ -121,4 +122,5 @@ def warmup() -> float:
         tasks.warmup()
         cost.warmup()
         model_terms.warmup()
+        interface.warmup()
     return time.perf_counter() - t0
