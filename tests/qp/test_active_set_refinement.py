@@ -8,9 +8,10 @@ import pytest
 
 from anchorwbc.bench import bench_tree, run_controller
 from anchorwbc.qp import active_set
-from anchorwbc.qp.active_set import ActiveSetWarmStart, _WorkingSet
+from anchorwbc.qp.active_set import ActiveSetWarmStart
 from anchorwbc.qp.range_space import InverseHessian
 from anchorwbc.qp.solver import DaqpSolver, QPProblem
+from anchorwbc.qp.working_set import WorkingSet
 
 
 def _equality_problem(rng: np.random.Generator, structured: bool, n: int = 14, m: int = 5,
@@ -48,7 +49,7 @@ def test_one_refinement_step_recovers_the_kkt_solution(structured):
     x_star, nu_star = _kkt_solution(p)
     n, m = p.n, p.C.shape[0]
     solver = ActiveSetWarmStart(DaqpSolver())
-    ws = _WorkingSet(n + np.arange(m), np.zeros(0, np.intp), np.zeros(0), n + m)
+    ws = WorkingSet(n + np.arange(m), np.zeros(0, np.intp), np.zeros(0), n + m)
     hinv = InverseHessian(p)
     a, b = p.C.copy(), p.cu.copy()
     s, _ = hinv.quad(a, p.g)

@@ -68,57 +68,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.linalg import lapack
 
 from anchorwbc import kernels
 from anchorwbc.kernels import active_set as _kkt
 from anchorwbc.kernels import blas as _blas
 from anchorwbc.qp.range_space import InverseHessian, refine, stationarity
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
-
-_dposv = lapack.dposv
-
-
-class _WorkingSet:
-    """The working set of one problem, as indices into its stack [bounds; rows] (see
-    :meth:`~anchorwbc.qp.solver.QPProblem.stacked`): equality rows first, then the active
-    inequalities with their side (+1 upper, −1 lower)."""
-
-    __slots__ = ("index", "side", "sign", "limit", "neq")
-
-    def __init__(self, eq_index: np.ndarray, active: np.ndarray, side: np.ndarray,
-                 size: int) -> None:
-        self.neq = eq_index.shape[0]  # the equality rows come first
-        self.index = np.concatenate([eq_index, active])
-        self.side = np.concatenate([np.ones(eq_index.shape[0]), side])
-        # the sign an inequality multiplier must have (0: equality rows, any sign)
-        self.sign = np.concatenate([np.zeros(eq_index.shape[0]), side])
-        # position of each entry's bound in the flattened (2, size) limits
-        self.limit = self.index + np.where(self.side > 0, size, 0)
-
-    def without(self, drop: np.ndarray, size: int) -> _WorkingSet:
-        """The set without the entries flagged in ``drop`` (never an equality row)."""
-        keep = ~drop | (self.sign == 0.0)
-        neq = int(np.count_nonzero(self.sign[keep] == 0.0))
-        return _WorkingSet(self.index[keep][:neq], self.index[keep][neq:],
-                           self.side[keep][neq:], size)
-
-    def same_as(self, other: _WorkingSet) -> bool:
-        return np.array_equal(self.index, other.index) and np.array_equal(self.side, other.side)
-
-
-def _candidate(hinv: InverseHessian, stack: np.ndarray, g: np.ndarray, ws: _WorkingSet,
-               b: np.ndarray) -> tuple[np.ndarray, ...] | None:
-    """The range-space candidate of working set ``ws`` (limits ``b``): its rows A_W, the
-    Cholesky factor of S = A_W H⁻¹ A_Wᵀ, x, y = g + A_Wᵀν and ν (module
-    :mod:`~anchorwbc.qp.range_space`); None if S is not positive definite."""
-    a = stack[ws.index]
-    s, ahg = hinv.quad(a, g)
-    chol, nu, info = _dposv(s, -b - ahg, lower=1)
-    if info != 0:
-        return None
-    y = g + a.T.dot(nu)
-    return a, chol, hinv.solution(y, nu), y, nu
+from anchorwbc.qp.working_set import WorkingSet, candidate
 
 
 class ActiveSetWarmStart:
@@ -141,7 +97,7 @@ class ActiveSetWarmStart:
         self.dual_rtol, self.stationarity_rtol = dual_rtol, stationarity_rtol
         self.skip_after, self.probe_every = skip_after, max(1, probe_every)
         self.probe_cap, self.retry = max(self.probe_every, probe_cap), max(1, retry)
-        self._sets: dict[int, _WorkingSet] = {}
+        self._sets: dict[int, WorkingSet] = {}
         self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
         self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
         self._stacks: dict[int, tuple] = {}  # a problem's stack and limit views (_views)
@@ -200,7 +156,7 @@ class ActiveSetWarmStart:
         return QPResult(result.x, result.ok, result.status, _us(t0), result.iterations,
                         result.duals)
 
-    def _working_set(self, p: QPProblem, key: int) -> _WorkingSet:
+    def _working_set(self, p: QPProblem, key: int) -> WorkingSet:
         """The problem's working set (formed from a cold solve's multipliers if pending)."""
         duals = self._pending.pop(key, None)
         if duals is not None:
@@ -209,12 +165,12 @@ class ActiveSetWarmStart:
         return self._sets[key]
 
     # -- warm path ------------------------------------------------------------------------
-    def _warm(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+    def _warm(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
         if kernels.ENABLED and _kernel_fits(p, ws):
             return self._warm_compiled(p, ws)
         return self._warm_numpy(p, ws)
 
-    def _warm_numpy(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+    def _warm_numpy(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
         """The warm path in NumPy (the reference form of the compiled one)."""
         hinv = InverseHessian(p)
         if not hinv.ok:
@@ -228,7 +184,7 @@ class ActiveSetWarmStart:
             if not np.isfinite(b).all():  # a bound that was active has become infinite
                 ws = ws.without(~np.isfinite(b), size)
                 b = flat[ws.limit]
-            cand = _candidate(hinv, stack, g, ws, b)
+            cand = candidate(hinv, stack, g, ws, b)
             if cand is None:
                 return None
             a, chol, x, y, nu = cand
@@ -245,7 +201,7 @@ class ActiveSetWarmStart:
             return self._accept(p, ws, k, x)
         return None
 
-    def _accept(self, p: QPProblem, ws: _WorkingSet, k: int, x: np.ndarray) -> np.ndarray:
+    def _accept(self, p: QPProblem, ws: WorkingSet, k: int, x: np.ndarray) -> np.ndarray:
         """Keep ``ws`` as the problem's working set and count the solve (warm hit at the
         first attempt, corrected after ``k`` > 0 corrections); returns ``x``."""
         self._sets[id(p)] = ws
@@ -257,7 +213,7 @@ class ActiveSetWarmStart:
 
     def _refine(self, p: QPProblem, hinv: InverseHessian, a: np.ndarray, b: np.ndarray,
                 chol: np.ndarray, x: np.ndarray, y: np.ndarray, nu: np.ndarray,
-                ws: _WorkingSet) -> np.ndarray | None:
+                ws: WorkingSet) -> np.ndarray | None:
         """One step of iterative refinement of the candidate (x, ν) on the working set
         (module docstring): the refined x when it passes the KKT verification, else None.
         ``chol``: the lower Cholesky factor of S = A_W H⁻¹ A_Wᵀ from the candidate's solve;
@@ -269,7 +225,7 @@ class ActiveSetWarmStart:
         stack, limits = p.stacked()
         return x if self._verify(p, stack, limits, x, y, b, nu, ws) is None else None
 
-    def _candidate_refined(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+    def _candidate_refined(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
         """The NumPy candidate of one working set, refined once and verified (the compiled
         path's fallback when its own candidate failed only on accuracy); None if it fails."""
         hinv = InverseHessian(p)
@@ -279,13 +235,13 @@ class ActiveSetWarmStart:
         b = limits.reshape(-1)[ws.limit]
         if not np.isfinite(b).all():
             return None
-        cand = _candidate(hinv, stack, p.g, ws, b)
+        cand = candidate(hinv, stack, p.g, ws, b)
         if cand is None:
             return None
         a, chol, x, y, nu = cand
         return self._refine(p, hinv, a, b, chol, x, y, nu, ws)
 
-    def _warm_compiled(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+    def _warm_compiled(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
         """:meth:`_warm` for the structured Hessian by the kernels (bit-identical): first
         :func:`~anchorwbc.kernels.active_set.warm_first`, the common case of the previous
         working set accepted in one call; otherwise (D not positive: the NumPy form)
@@ -312,7 +268,7 @@ class ActiveSetWarmStart:
             views = self._stacks[id(p)] = (p.G, p.limits, p.limits.reshape(-1), lower, upper)
         return views[0], views[2], views[3], views[4]
 
-    def _warm_corrected(self, p: QPProblem, ws: _WorkingSet) -> np.ndarray | None:
+    def _warm_corrected(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
         """The compiled warm path with corrections of the working set, by the kernels
         :func:`~anchorwbc.kernels.active_set.woodbury` and
         :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical)."""
@@ -338,10 +294,10 @@ class ActiveSetWarmStart:
             if accepted:
                 return self._accept(p, ws, k, x)
             if not np.all(np.isfinite(x)):
-                verdict = _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0),
+                verdict = WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0),
                                       size)
             else:
-                verdict = _WorkingSet(ws.index[:ws.neq], active, side, size)
+                verdict = WorkingSet(ws.index[:ws.neq], active, side, size)
             if verdict.same_as(ws):  # right set, not accurate enough: refine once
                 x = self._candidate_refined(p, ws)
                 if x is None:
@@ -353,7 +309,7 @@ class ActiveSetWarmStart:
 
     def _verify(self, p: QPProblem, stack: np.ndarray, limits: np.ndarray, x: np.ndarray,
                 y: np.ndarray, b: np.ndarray, nu: np.ndarray,
-                ws: _WorkingSet) -> _WorkingSet | None:
+                ws: WorkingSet) -> WorkingSet | None:
         """None when (x, ν) satisfies the KKT conditions of the full problem (within the
         tolerances); otherwise the corrected working set (the same set when only the
         accuracy failed): one primal-dual active-set step, inequalities whose multiplier
@@ -370,16 +326,16 @@ class ActiveSetWarmStart:
             return None
         size = stack.shape[0]
         if not np.all(np.isfinite(x)):
-            return _WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
+            return WorkingSet(self._equalities(p), np.zeros(0, np.intp), np.zeros(0), size)
         neq = ws.index.shape[0] - int(np.count_nonzero(ws.sign))
-        return _WorkingSet(ws.index[:neq], active, side, size)
+        return WorkingSet(ws.index[:neq], active, side, size)
 
     # -- seeding from a cold solve --------------------------------------------------------
     @staticmethod
     def _equalities(p: QPProblem) -> np.ndarray:
         return p.n + np.flatnonzero(p.equality)
 
-    def _working_set_of(self, p: QPProblem, result: QPResult) -> _WorkingSet:
+    def _working_set_of(self, p: QPProblem, result: QPResult) -> WorkingSet:
         """Active bounds and rows of a cold solution: from the multipliers when the solver
         gives them, else the bounds and rows found at a finite limit."""
         n = p.n
@@ -393,7 +349,7 @@ class ActiveSetWarmStart:
             side = np.where(np.isfinite(upper) & (upper - z <= tol), 1.0,
                             np.where(np.isfinite(lower) & (z - lower <= tol), -1.0, 0.0))
         active = np.flatnonzero(free & (side != 0.0))
-        return _WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
+        return WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
 
 
 def probe_due(past: int, first: int, cap: int) -> bool:
@@ -410,7 +366,7 @@ def probe_due(past: int, first: int, cap: int) -> bool:
     return past == 0 or (past > 0 and past % cap == 0)
 
 
-def _kernel_fits(p: QPProblem, ws: _WorkingSet) -> bool:
+def _kernel_fits(p: QPProblem, ws: WorkingSet) -> bool:
     """Whether the compiled warm path applies: structured H with D ≻ 0 and C-ordered data,
     and every dimension > 1 (NumPy's products take other BLAS paths for a row or a column;
     the working set always keeps its equality rows, so its size stays ≥ their count)."""
