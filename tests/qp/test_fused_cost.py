@@ -44,7 +44,7 @@ def _costs(ctrl, q, v, ref, fused: bool) -> tuple[np.ndarray, ...]:
     return p.g.copy(), p.h_rows.copy(), p.h_diag.copy()
 
 
-@pytest.mark.parametrize("name", ["proposed", "standard"])
+@pytest.mark.parametrize("name", ["proposed", "standard", "passive"])
 def test_fused_cost_equals_the_tasks_bit_for_bit(recorded, name):
     """On the recorded walk (double support, a lift-off, single support with a swing
     target) the fused path applies at every step and writes the tasks' arrays exactly."""

@@ -48,7 +48,7 @@ def _assembled(ctrl, q, v, ref, fused: bool) -> tuple[np.ndarray, ...]:
     return p.C.copy(), p.cl.copy(), p.cu.copy(), p.lb.copy(), p.ub.copy(), ctx.torques(x)
 
 
-@pytest.mark.parametrize("name", ["proposed", "standard"])
+@pytest.mark.parametrize("name", ["proposed", "standard", "passive"])
 def test_fused_rows_equal_the_blocks_bit_for_bit(recorded, name):
     """On the recorded walk (double support, lift-off with the load ramp, single support)
     the fused call applies at every step and writes exactly the blocks' entries."""
@@ -106,7 +106,8 @@ def test_other_blocks_and_formulations_are_not_fused(monkeypatch):
     full = _controller("proposed", formulation="full").qp_for(("left", "right"))
     assert full.fused_rows is None
     passive = _controller("passive").qp_for(("left", "right"))
-    assert passive.fused_rows is None  # the passivity row and the slack's bound
+    assert passive.fused_rows is not None  # the reduced passivity row and its slack
+    assert FusedRows.for_blocks(passive._blocks, qp.bounds, passive.layout) is None
     monkeypatch.setattr(kernels, "ENABLED", False)
     assert FusedRows.for_blocks(qp._blocks, qp.bounds, qp.layout) is None
 

@@ -17,7 +17,9 @@ NumPy calls, ≈ 40 µs of which are the tasks' own residuals), for ≈ 5 µs of
 * the torso orientation, rows J_ω on v̇ and target Kp log(R_des Rᵀ) − (Kd ω + J̇_ω v);
 * the angular momentum, rows [skew(r_1) … skew(r_k)] on the forces (k̇_G = Σ r_j × f_j)
   and target −K k_G (``am_row`` ≥ 0);
-* the posture, the identity on the joints' v̇ with target Kp (q_nom − q) − Kd v.
+* the posture, the identity on the joints' v̇ with target Kp (q_nom − q) − Kd v;
+* the passivity slack's penalty (the ``passive`` controller), the identity on the slack
+  with its constant target (``slack_col`` ≥ 0).
 
 Every entry is computed by the operations of the tasks' own forms in their order (products
 through NumPy's BLAS, rotation errors through MuJoCo's functions,
@@ -41,9 +43,9 @@ def cost_terms(g: np.ndarray, rows: np.ndarray, target: np.ndarray, scale: np.nd
                s_acc: np.ndarray, s_rot: np.ndarray, s_ang_vel: np.ndarray,
                s_ang_acc: np.ndarray, torso_rot_des: np.ndarray, s_kp: float, s_kd: float,
                s_kp_rot: float, s_kd_rot: float, t_kp: float, t_kd: float, am_gain: float,
-               p_kp: float, p_kd: float,
+               p_kp: float, p_kd: float, slack_wb: float,
                com_row: int, f0: int, u2_col: int, u2_w2: float, swing_row: int, qdd0: int,
-               torso_row: int, am_row: int, post_col: int, post_w2: float,
+               torso_row: int, am_row: int, post_col: int, post_w2: float, slack_col: int,
                com_a: np.ndarray, g_up: np.ndarray, foot_pos: np.ndarray,
                foot_rot: np.ndarray, foot_vel: np.ndarray, foot_jdot_v: np.ndarray,
                foot_jac: np.ndarray, torso_rot: np.ndarray, torso_vel: np.ndarray,
@@ -62,10 +64,12 @@ def cost_terms(g: np.ndarray, rows: np.ndarray, target: np.ndarray, scale: np.nd
     ``g`` must be zero on entry; ``rows`` keeps zeros outside the terms' blocks (the
     buffers of the problem's term structure); ``scale`` is √(2w) per row."""
     nv = foot_jac.shape[1]
-    # identity terms first, in task order (disjoint columns: u2, then the joints' v̇)
+    # identity terms first, in task order (disjoint columns: u2, the slack, the joints' v̇)
     if u2_col >= 0:
         for i in range(3):
             g[u2_col + i] -= u2_w2 * u2_des[i]
+    if slack_col >= 0:  # the passivity slack's penalty: 2w b = ``slack_wb``
+        g[slack_col] -= slack_wb
     if post_col >= 0:
         nj = v.shape[0] - 6
         for i in range(nj):
@@ -140,8 +144,8 @@ def warmup() -> None:
     nv = 8
     rows, jac = np.zeros((15, nv + 12)), np.zeros((6, nv))
     cost_terms(np.zeros(nv + 12), rows, np.zeros(15), np.ones(15), z3, z3, z3, z3, z3, e, z3,
-               z3, e, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0,
-               0, nv, -1, 0.0, 3, 0, 9, 12, 6, 1.0,
+               z3, e, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0,
+               0, nv, -1, 0.0, 3, 0, 9, 12, 6, 1.0, -1,
                np.ones((3, 12)), z3, z3, e, z6, z6, jac, e, z6, z6, jac, np.zeros((4, 3)),
                np.array([[0, 4]]), np.zeros((2, 3)), np.array([1]), z3, z3,
                np.zeros(nv + 1), np.zeros(nv + 1), np.zeros(nv))

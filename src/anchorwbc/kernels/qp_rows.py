@@ -63,15 +63,19 @@ def constraint_rows(c: np.ndarray, cl: np.ndarray, cu: np.ndarray, lb: np.ndarra
                     qdd0: int, dyn_row: int, dyn_k: int, int_row: int, u2_col: int,
                     con_row: int, jac0: np.ndarray, jdv0: np.ndarray, jac1: np.ndarray,
                     jdv1: np.ndarray, load_row: int, fz_cols: np.ndarray, points: int,
-                    tl_row: int, tau_max: np.ndarray) -> None:
+                    tl_row: int, tau_max: np.ndarray, pas_row: int, margin: float,
+                    slack_col: int, slack_scale: float, v: np.ndarray, kd: np.ndarray,
+                    uv_bt: np.ndarray) -> None:
     """Every step's entries of the default constraint blocks and bounds, in place
     (:mod:`anchorwbc.qp.fused_rows`): the floating-base rows of (17) (``dyn_row``, ``dyn_k``
     rows), the reduced interface (18) (``int_row`` ≥ 0: J̄ᵀM on v̇, −J̄ᵀB on u2,
     J̄ᵀ(a − h − Dv)), the stance soles' contacts (19) (``con_row``; foot j's Jacobian and
     J̇v are ``jac0``/``jdv0``, ``jac1``/``jdv1``), the feet's load rows of (20)
     (``load_row``) and their corners' f_z bounds (first column ``fz_cols[j]``, stride 3), and
-    the torque-limit rows (21) on τ = T x + t0 (``tl_row``).  Each entry by the operations of
-    the blocks' own ``fill`` (products through NumPy's BLAS): bit-identical to them."""
+    the torque-limit rows (21) on τ = T x + t0 (``tl_row``), and the passivity row
+    p_int − s ≤ −ζ vᵀK_D v (``pas_row`` ≥ 0: Mv on v̇, −Bᵀv on u2, −scale on the slack, hi
+    (1 − ζ) vᵀK_D v − vᵀ(h + Dv − a); ``uv_bt`` is Bᵀ).  Each entry by the operations of the
+    blocks' own ``fill`` (products through NumPy's BLAS): bit-identical to them."""
     nv = m.shape[1]
     nb = nv - tau_max.shape[0]
     feet = dst_cols.shape[0]
@@ -111,6 +115,34 @@ def constraint_rows(c: np.ndarray, cl: np.ndarray, cu: np.ndarray, lb: np.ndarra
         limit = tau_scale * tau_max[i]
         cl[tl_row + i] = -limit - passive[nb + i]
         cu[tl_row + i] = limit - passive[nb + i]
+    if pas_row >= 0:
+        _passivity_row(c[pas_row], cu, pas_row, m, v, kd, uv_bt, passive, uv_a, margin, qdd0,
+                       u2_col, slack_col, slack_scale)
+
+
+@jit
+def _passivity_row(row: np.ndarray, cu: np.ndarray, r: int, m: np.ndarray, v: np.ndarray,
+                   kd: np.ndarray, uv_bt: np.ndarray, passive: np.ndarray, uv_a: np.ndarray,
+                   margin: float, qdd0: int, u2_col: int, slack_col: int,
+                   slack_scale: float) -> None:
+    """The reduced passivity row of :func:`anchorwbc.qp.constraints.passivity.passivity_row`
+    into ``row`` (its other entries stay zero) and its upper limit into ``cu[r]``."""
+    nv = v.shape[0]
+    kdv = np.empty(nv)
+    dp = np.empty(nv)
+    for j in range(nv):
+        kdv[j] = kd[j] * v[j]
+        dp[j] = passive[j] - uv_a[j]
+    kdv_v = (1.0 - margin) * blas.vdot(v, kdv)  # (1 − ζ) vᵀK_D v
+    mv = blas.mv(m, v)
+    btv = blas.mv(uv_bt, v)
+    for j in range(nv):
+        row[qdd0 + j] = mv[j]
+    for i in range(3):
+        row[u2_col + i] = -btv[i]
+    if slack_col >= 0:
+        row[slack_col] = -slack_scale
+    cu[r] = kdv_v - blas.vdot(v, dp)
 
 
 def warmup() -> None:
@@ -124,4 +156,5 @@ def warmup() -> None:
                         z, np.ones((3, nv)), z, np.eye(3), 1.0, 0.5, 1.0, 0.0, 1.0, 1.0,
                         np.eye(nv), np.zeros((24, nv)), np.array([[0, 12], [12, 24]]),
                         np.array([8, 20]), 0, 0, 6, 6, 32, 9, jac, z[:6], jac, z[:6], 21,
-                        np.array([10, 22]), 4, 23, np.ones(2))
+                        np.array([10, 22]), 4, 23, np.ones(2), 39, 0.1, 34, 1.0, z + 1.0,
+                        z + 1.0, np.ones((3, nv)))

@@ -8,12 +8,13 @@ of what its term is).  For the task set that the controllers of this package use
 the diagonal D and the term structure's buffers to the QP as before.
 
 It applies when every task is of one of the default types, *exactly* (a subclass may
-redefine its residual), at most one of each, in any order: the CoM acceleration (22) or
-the CoM-model input (15), the swing foot (16), the torso orientation, the angular momentum,
-the posture, and regularisations of a block of variables (the identity; not the τ
-regularisation with τ eliminated, whose rows are the map T of (17)).  Per step it also
-needs at most one swing foot and C-ordered float64 rotation matrices.  Otherwise (and with
-the kernels off) :meth:`FusedCost.terms` returns None and the tasks assemble the cost.
+redefine its residual), at most one of each, in any order: the CoM acceleration (22) or the
+CoM-model input (15), the swing foot (16), the torso orientation, the angular momentum, the
+posture, the passivity slack's penalty, and regularisations of a block of variables (the
+identity; not the τ regularisation with τ eliminated, whose rows are the map T of (17)).
+Per step it also needs at most one swing foot and C-ordered float64 rotation matrices.
+Otherwise (and with the kernels off) :meth:`FusedCost.terms` returns None and the tasks
+assemble the cost.
 """
 
 from __future__ import annotations
@@ -33,11 +34,12 @@ from anchorwbc.qp.tasks.com_input import ComInputTask
 from anchorwbc.qp.tasks.orientation import TorsoOrientationTask
 from anchorwbc.qp.tasks.posture import PostureTask
 from anchorwbc.qp.tasks.regularization import Regularization
+from anchorwbc.qp.tasks.slack_penalty import SlackPenalty
 from anchorwbc.qp.tasks.swing_foot import SwingFootTask
 
 _KINDS = {ComAccelerationTask: "com_acc", ComInputTask: "com_input", SwingFootTask: "swing",
           TorsoOrientationTask: "torso", AngularMomentumTask: "am", PostureTask: "posture",
-          Regularization: "reg"}
+          SlackPenalty: "slack", Regularization: "reg"}
 _G_UP = np.array([0.0, 0.0, GRAVITY])
 _Z3, _I3 = np.zeros(3), np.eye(3)  # placeholders of an absent swing target
 _F64 = np.dtype(np.float64)
@@ -104,7 +106,8 @@ class FusedCost:
         lay = ctx.layout
         key, diag = [], []
         offsets = {"com_row": -1, "u2_col": -1, "u2_w2": 0.0, "swing_row": -1,
-                   "torso_row": -1, "am_row": -1, "post_col": -1, "post_w2": 0.0}
+                   "torso_row": -1, "am_row": -1, "post_col": -1, "post_w2": 0.0,
+                   "slack_col": -1}
         row = 0
         for task in self.tasks:
             if task.weight == 0.0:
@@ -137,6 +140,11 @@ class FusedCost:
             elif kind == "posture":
                 diag.append((lay.qdd.start + 6, lay.qdd.stop, w2))
                 offsets["post_col"], offsets["post_w2"] = lay.qdd.start + 6, w2
+            elif kind == "slack":
+                if lay.slack.stop == lay.slack.start:
+                    continue
+                diag.append((lay.slack.start, lay.slack.stop, w2))
+                offsets["slack_col"] = lay.slack.start
             else:  # a regularisation: the identity on its block, b = 0
                 if task.block == "tau" and not lay.with_tau:
                     return False
@@ -170,7 +178,10 @@ class FusedCost:
                      torso_rot, s_task.kp, s_task.kd, s_task.kp_rot, s_task.kd_rot)
         else:
             swing = (_Z3, _Z3, _Z3, _I3, _Z3, _Z3, torso_rot, 0.0, 0.0, 0.0, 0.0)
-        am, post = kinds.get("am"), kinds.get("posture")
+        am, post, slack = kinds.get("am"), kinds.get("posture"), kinds.get("slack")
+        # 2w b of the slack's term, b = −ρ·scale / (2 w_z) (SlackPenalty.residual)
+        slack_wb = (0.0 if o["slack_col"] < 0 else
+                    2.0 * slack.weight * (-slack.linear / (2.0 * slack.weight)))
         com_acc = _G_UP if o["com_row"] < 0 else np.asarray(targets.com_acc_des, dtype=float)
         u2_des = _G_UP if o["u2_col"] < 0 else np.asarray(targets.u2_des, dtype=float)
         fixed = self._fixed(ctx, swing_side, o)
@@ -178,7 +189,7 @@ class FusedCost:
             return None
         return (com_acc, u2_des, *swing, t_task.kp, t_task.kd,
                 0.0 if am is None else am.gain, 0.0 if post is None else post.kp,
-                0.0 if post is None else post.kd, *fixed)
+                0.0 if post is None else post.kd, slack_wb, *fixed)
 
     def _fixed(self, ctx: QPContext, swing_side: str | None, o: dict) -> tuple | None:
         """The arguments that stay the same for one model and term structure (the layout is
@@ -202,10 +213,10 @@ class FusedCost:
         fixed = self._fixed_args[key] = (
             o["com_row"], lay.f.start, o["u2_col"], o["u2_w2"], o["swing_row"],
             lay.qdd.start, o["torso_row"], o["am_row"], o["post_col"], o["post_w2"],
-            self._com_acc_rows(model.mass, lay.num_corners), _G_UP, foot.pos, foot.rot,
-            foot.vel, foot.jdot_v, foot.jac, torso.rot, torso.vel, torso.jdot_v, torso.jac,
-            offsets, arms, model.data.site_xpos, sites, model.com, model.angular_momentum,
-            model.q_nominal, model.q, model.v)
+            o["slack_col"], self._com_acc_rows(model.mass, lay.num_corners), _G_UP, foot.pos,
+            foot.rot, foot.vel, foot.jdot_v, foot.jac, torso.rot, torso.vel, torso.jdot_v,
+            torso.jac, offsets, arms, model.data.site_xpos, sites, model.com,
+            model.angular_momentum, model.q_nominal, model.q, model.v)
         return fixed
 
     def __getstate__(self) -> dict:

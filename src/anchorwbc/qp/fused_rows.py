@@ -12,11 +12,14 @@ call of :func:`anchorwbc.kernels.qp_rows.constraint_rows`, bit for bit:
 * the friction pyramids (20): each stance foot's load row and its corners' f_z bounds (the
   pyramid rows themselves never change and are written by the blocks on the first fill);
 * the torque limits (21): the rows T of τ = T x + t0 and ∓τ_max − t0, and the context's
-  (T, t0) that :meth:`~anchorwbc.qp.context.QPContext.torques` applies to the solution.
+  (T, t0) that :meth:`~anchorwbc.qp.context.QPContext.torques` applies to the solution;
+* the reduced passivity row (the ``passive`` controller): Mv, −Bᵀv, the slack's −scale and
+  (1 − ζ) vᵀK_D v − vᵀ(h + Dv − a).
 
 It applies to exactly these block types (not subclasses), each once, with the bounds of
-the torque limits and the friction pyramids only; the first fill of a QP always goes
-through the blocks.  Otherwise (and with the kernels off) the blocks fill themselves.
+the torque limits, the friction pyramids and (with the passivity row) the slack only; the
+first fill of a QP always goes through the blocks.  Otherwise (and with the kernels off)
+the blocks fill themselves.
 """
 
 from __future__ import annotations
@@ -33,13 +36,14 @@ from anchorwbc.qp.constraints.contact import ContactConstraint
 from anchorwbc.qp.constraints.dynamics import DynamicsConstraint
 from anchorwbc.qp.constraints.friction import FrictionConstraint, contact_load
 from anchorwbc.qp.constraints.interface import InterfaceConstraint
+from anchorwbc.qp.constraints.passivity import PassivityConstraint
 from anchorwbc.qp.constraints.torque_limits import TorqueLimits
 from anchorwbc.qp.context import QPContext, foot_blocks
 from anchorwbc.qp.layout import VariableLayout
 from anchorwbc.qp.solver import QPProblem
 
 _TYPES = (DynamicsConstraint, InterfaceConstraint, ContactConstraint, FrictionConstraint,
-          TorqueLimits)
+          TorqueLimits, PassivityConstraint)
 _F64 = np.dtype(np.float64)
 _NO_FOOT = (np.zeros((6, 1)), np.zeros(6))  # placeholders of an absent stance foot
 _NO_B = np.zeros((3, 3))  # J̄ᵀ B's and J̄ᵀ's placeholders without the interface (18)
@@ -55,6 +59,7 @@ class FusedRows:
         self.layout = layout
         self._interface = InterfaceConstraint in blocks
         self._nb = layout.nv - layout.nu  # the floating base's rows of (17)
+        self._slack_col = layout.slack.start if layout.slack.stop > layout.slack.start else -1
         self._fixed: tuple | None = None  # (model and problem ids, arguments): _fixed_args
 
     @classmethod
@@ -73,11 +78,16 @@ class FusedRows:
         required = {DynamicsConstraint, ContactConstraint, FrictionConstraint, TorqueLimits}
         if not required <= found.keys():
             return None
-        interface = found.get(InterfaceConstraint)
+        interface, passivity = found.get(InterfaceConstraint), found.get(PassivityConstraint)
         if interface is not None and interface[0].full:
             return None
+        if passivity is not None and (passivity[0].full or interface is None):
+            return None
         kinds = [type(b) for b in bounds]
-        if sorted(k.__name__ for k in kinds) != ["FrictionConstraint", "TorqueLimits"]:
+        expected = ["FrictionConstraint", "TorqueLimits"]
+        if passivity is not None:  # its bound s ≥ 0 never changes: the first fill writes it
+            expected = ["FrictionConstraint", "PassivityConstraint", "TorqueLimits"]
+        if sorted(k.__name__ for k in kinds) != expected:
             return None
         friction = bounds[kinds.index(FrictionConstraint)]
         limits = bounds[kinds.index(TorqueLimits)]
@@ -90,18 +100,23 @@ class FusedRows:
         if self._interface:
             terms = ctx.interface
             jbar_t, jbar_b, uv_a = terms.jbar_t, terms.jbar_uv_B, terms.uv_a
+            uv_bt, kd = terms.uv_B.T, terms.kd
             if (jbar_b is None or not jbar_t.flags.c_contiguous or jbar_t.dtype is not _F64
-                    or jbar_t.shape[0] < 2):
+                    or jbar_t.shape[0] < 2 or not uv_bt.flags.c_contiguous):
                 return False
         else:
-            jbar_t, jbar_b, uv_a = _NO_JBAR, _NO_B, passive
+            jbar_t, jbar_b, uv_a, uv_bt, kd = _NO_JBAR, _NO_B, passive, _NO_JBAR, passive
+        pas = blocks.get(PassivityConstraint)
+        pas_args = ((-1, 0.0, -1, 1.0) if pas is None else
+                    (pas[1].start, pas[0].margin, self._slack_col, pas[0].slack_scale))
         friction, fb = blocks[FrictionConstraint][0], self.friction_bounds
         loads = [contact_load(ctx, side) for side in self.layout.stance] + [1.0, 1.0]
         fixed = self._fixed_args(ctx, p)
         _rows.constraint_rows(
             *fixed[0], passive, jbar_t, uv_a, jbar_b,
             friction.foot_force_factor * model.mass * GRAVITY, loads[0], loads[1], fb.fz_min,
-            fb.fz_max, blocks[TorqueLimits][0].scale, *fixed[1])
+            fb.fz_max, blocks[TorqueLimits][0].scale, *fixed[1], *pas_args, ctx.model.v, kd,
+            uv_bt)
         ctx.set_tau_map(fixed[2], passive[self._nb:])
         return True
 
