@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anchorwbc.qp.active_set import ActiveSetWarmStart, probe_due
+from anchorwbc.qp.active_set import ActiveSetWarmStart
+from anchorwbc.qp.probing import probe_due
 from anchorwbc.qp.solver import DaqpSolver, QPProblem
 
 

@@ -226,25 +226,41 @@ def warm_first(stack: np.ndarray, flat: np.ndarray, lower: np.ndarray, upper: np
                index: np.ndarray, limit: np.ndarray, sign: np.ndarray, side: np.ndarray,
                g: np.ndarray, h_rows: np.ndarray, h_diag: np.ndarray, tol: float,
                residual_rtol: float, dual_rtol: float, stationarity_rtol: float,
-               x_out: np.ndarray) -> tuple[int, bool]:
+               x_out: np.ndarray, dinv_out: np.ndarray, qt_out: np.ndarray,
+               qg_out: np.ndarray, active_out: np.ndarray,
+               side_out: np.ndarray) -> tuple[int, bool, int]:
     """:func:`woodbury` then :func:`candidate` of the working set in one call, for the
-    common case that the previous working set is right: (status, accepted) with x written
-    into ``x_out``.  Status as :func:`candidate`'s, and 3: K not positive definite, 4: D
-    not positive (the NumPy form then decides).  The correction steps after a rejection
-    are the caller's (by the two kernels, which give the same bits)."""
+    common case that the previous working set is right: (status, accepted, k) with x
+    written into ``x_out``.  Status as :func:`candidate`'s, and 3: K not positive
+    definite, 4: D not positive (the NumPy form then decides).  The correction steps after
+    a rejection are the caller's, by the two kernels (which give the same bits), from the
+    Woodbury factors written into ``dinv_out``, ``qt_out`` (n, r), ``qg_out`` and the
+    corrected set's k entries into ``active_out``, ``side_out`` (length ≥ stack rows +
+    working set)."""
     for i in range(h_diag.shape[0]):
         if not h_diag[i] > 0.0:
-            return 4, False
+            return 4, False, 0
     ok, dinv, qt, qg = _woodbury(h_rows, h_diag, g)
     if not ok:
-        return 3, False
-    status, x, accepted, _, _ = _candidate(stack, flat, lower, upper, index, limit, sign,
-                                           side, g, dinv, qt, qg, h_rows, h_diag, tol,
-                                           residual_rtol, dual_rtol, stationarity_rtol)
+        return 3, False, 0
+    status, x, accepted, active, sides = _candidate(
+        stack, flat, lower, upper, index, limit, sign, side, g, dinv, qt, qg, h_rows, h_diag,
+        tol, residual_rtol, dual_rtol, stationarity_rtol)
     if status == 0:
         for i in range(x.shape[0]):
             x_out[i] = x[i]
-    return status, accepted
+    if status == 0 and accepted:
+        return status, accepted, 0
+    for i in range(dinv.shape[0]):
+        dinv_out[i] = dinv[i]
+        for j in range(qt.shape[1]):
+            qt_out[i, j] = qt[i, j]
+    for j in range(qg.shape[0]):
+        qg_out[j] = qg[j]
+    for i in range(active.shape[0]):
+        active_out[i] = active[i]
+        side_out[i] = sides[i]
+    return status, accepted, active.shape[0]
 
 
 def warmup() -> None:
@@ -261,4 +277,5 @@ def warmup() -> None:
         candidate(stack, flat, flat[:7], flat[7:], index, index, np.zeros(2), np.ones(2), g,
                   dinv, qt, qg, rows, diag, 1e-6, 1e-8, 1e-9, 1e-9)
         warm_first(stack, flat, flat[:7], flat[7:], index, index, np.zeros(2), np.ones(2), g,
-                   rows, diag, 1e-6, 1e-8, 1e-9, 1e-9, np.empty(4))
+                   rows, diag, 1e-6, 1e-8, 1e-9, 1e-9, np.empty(4), np.empty(4),
+                   np.empty((4, 2)), np.empty(2), np.empty(14, np.int64), np.empty(14))

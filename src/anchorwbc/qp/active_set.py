@@ -72,6 +72,7 @@ import numpy as np
 from anchorwbc import kernels
 from anchorwbc.kernels import active_set as _kkt
 from anchorwbc.kernels import blas as _blas
+from anchorwbc.qp.probing import probe_due
 from anchorwbc.qp.range_space import InverseHessian, refine, stationarity
 from anchorwbc.qp.solver import QPProblem, QPResult, QPSolver
 from anchorwbc.qp.working_set import WorkingSet, candidate
@@ -101,6 +102,7 @@ class ActiveSetWarmStart:
         self._misses: dict[int, int] = {}  # consecutive failed or skipped warm attempts
         self._pending: dict[int, np.ndarray] = {}  # a cold solve's multipliers, not yet a set
         self._stacks: dict[int, tuple] = {}  # a problem's stack and limit views (_views)
+        self._scratch: dict[int, tuple] = {}  # warm_first's scratch outputs (_work)
         # counters: solves accepted from the previous set, after corrections, and cold
         # (of which ``skipped`` without a warm attempt, see the module docstring); a solve
         # accepted after refinement counts in ``refined`` as well as in the first two
@@ -113,6 +115,7 @@ class ActiveSetWarmStart:
     def reset(self) -> None:
         self._sets.clear()
         self._stacks.clear()
+        self._scratch.clear()
         self._misses.clear()
         self._pending.clear()
 
@@ -248,16 +251,30 @@ class ActiveSetWarmStart:
         :meth:`_warm_corrected`."""
         stack, flat, lower, upper = self._views(p)
         x = np.empty(p.n)
-        status, accepted = _kkt.warm_first(
+        work = self._work(p, stack.shape[0])
+        status, accepted, k = _kkt.warm_first(
             stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side, p.g, p.h_rows,
-            p.h_diag, self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol, x)
+            p.h_diag, self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol, x,
+            *work)
         if status == 0 and accepted:
             return self._accept(p, ws, 0, x)
         if status == 3:  # K = I + R D⁻¹ Rᵀ not positive definite
             return None
         if status == 4:  # D not positive: the NumPy form (as _kernel_fits would say)
             return self._warm_numpy(p, ws)
-        return self._warm_corrected(p, ws)
+        dinv, qt, qg, active, side = work
+        return self._warm_corrected(p, ws, (dinv, qt, qg),
+                                    (status, x, accepted, active[:k], side[:k]))
+
+    def _work(self, p: QPProblem, size: int) -> tuple[np.ndarray, ...]:
+        """Scratch outputs of :func:`~anchorwbc.kernels.active_set.warm_first` for this
+        problem and its number of cost rows (used within one solve only)."""
+        n, r = p.n, p.h_rows.shape[0]
+        work = self._scratch.get(id(p))
+        if work is None or work[1].shape != (n, r) or work[3].shape[0] < 2 * size:
+            work = self._scratch[id(p)] = (np.empty(n), np.empty((n, r)), np.empty(r),
+                                           np.empty(2 * size, np.int64), np.empty(2 * size))
+        return work
 
     def _views(self, p: QPProblem) -> tuple[np.ndarray, ...]:
         """(G, flat limits, lower, upper) of an allocated problem, kept while it keeps its
@@ -268,13 +285,19 @@ class ActiveSetWarmStart:
             views = self._stacks[id(p)] = (p.G, p.limits, p.limits.reshape(-1), lower, upper)
         return views[0], views[2], views[3], views[4]
 
-    def _warm_corrected(self, p: QPProblem, ws: WorkingSet) -> np.ndarray | None:
+    def _warm_corrected(self, p: QPProblem, ws: WorkingSet, factors: tuple | None = None,
+                        first: tuple | None = None) -> np.ndarray | None:
         """The compiled warm path with corrections of the working set, by the kernels
         :func:`~anchorwbc.kernels.active_set.woodbury` and
-        :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical)."""
-        ok, dinv, qt, qg = _kkt.woodbury(p.h_rows, p.h_diag, p.g)
-        if not ok:
-            return None
+        :func:`~anchorwbc.kernels.active_set.candidate` (bit-identical); ``factors`` and
+        ``first``: the Woodbury factors and the first candidate's outcome when
+        :func:`~anchorwbc.kernels.active_set.warm_first` computed them already."""
+        if factors is None:
+            ok, dinv, qt, qg = _kkt.woodbury(p.h_rows, p.h_diag, p.g)
+            if not ok:
+                return None
+        else:
+            dinv, qt, qg = factors
         stack, limits = p.stacked()
         flat = limits.reshape(-1)
         lower, upper = limits
@@ -282,9 +305,12 @@ class ActiveSetWarmStart:
         tols = (self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol)
         for k in range(self.max_corrections + 1):
             for _ in range(2):
-                status, x, accepted, active, side = _kkt.candidate(
-                    stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side, p.g,
-                    dinv, qt, qg, p.h_rows, p.h_diag, *tols)
+                if first is not None:
+                    (status, x, accepted, active, side), first = first, None
+                else:
+                    status, x, accepted, active, side = _kkt.candidate(
+                        stack, flat, lower, upper, ws.index, ws.limit, ws.sign, ws.side,
+                        p.g, dinv, qt, qg, p.h_rows, p.h_diag, *tols)
                 if status != 2:
                     break
                 # a bound that was active has become infinite
@@ -350,20 +376,6 @@ class ActiveSetWarmStart:
                             np.where(np.isfinite(lower) & (z - lower <= tol), -1.0, 0.0))
         active = np.flatnonzero(free & (side != 0.0))
         return WorkingSet(self._equalities(p), active, side[active], stack.shape[0])
-
-
-def probe_due(past: int, first: int, cap: int) -> bool:
-    """Whether a warm attempt is due ``past`` misses beyond the skip threshold: always
-    before it (``past`` < 0), then at 0 and after gaps of ``first``, 2 ``first``, 4 ``first``
-    … up to ``cap``, then every ``cap`` (``first`` = 8, ``cap`` = 64: 0, 8, 24, 56, 120,
-    184, …)."""
-    if past < 0:
-        return True
-    gap = first
-    while past > 0 and gap < cap:
-        past -= gap
-        gap *= 2
-    return past == 0 or (past > 0 and past % cap == 0)
 
 
 def _kernel_fits(p: QPProblem, ws: WorkingSet) -> bool:
