@@ -131,3 +131,31 @@ def test_no_finite_limit_is_the_unconstrained_minimum():
     assert res.ok
     np.testing.assert_allclose(res.x, -np.linalg.solve(p.hessian(), p.g), rtol=1e-10)
     assert res.duals is None or not np.any(res.duals)
+
+
+def test_compiled_inputs_equal_numpy_bit_for_bit(noisy_qps, monkeypatch):
+    """DAQP's inputs by one kernel call (anchorwbc.kernels.daqp_inputs) are NumPy's to the
+    last bit (H = D + RᵀR, the finite rows, their clipped limits and senses), so the cold
+    solves give the same x and multipliers, on the noisy QPs and on one with a NaN limit."""
+    from anchorwbc import kernels
+    from anchorwbc.qp import solver as solver_module
+
+    if not (kernels.ENABLED and solver_module._inputs_kernel.AVAILABLE):
+        pytest.skip("numba kernels off or NumPy's BLAS not found")
+    cases = [_problem(s) for s in noisy_qps[::10]]
+    odd = _problem(noisy_qps[0])
+    odd.limits[1, odd.n + 3] = np.nan  # NaN passes through, as np.minimum lets it
+    odd.limits[0, 0] = -np.inf
+    for p in [*cases, odd]:
+        out = {}
+        for mode in (True, False):
+            monkeypatch.setattr(kernels, "ENABLED", mode)
+            inputs = [a.copy() for a in solver_module._inputs(p)]
+            res = DaqpSolver().solve(p) if p is not odd else None
+            out[mode] = (inputs, res)
+        for a, b in zip(out[True][0], out[False][0], strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape
+            assert np.array_equal(a, b, equal_nan=True)
+        if out[True][1] is not None:
+            assert np.array_equal(out[True][1].x, out[False][1].x)
+            assert np.array_equal(out[True][1].duals, out[False][1].duals)

@@ -108,6 +108,7 @@ def warmup() -> float:
             active_set,
             certificates,
             cost,
+            daqp_inputs,
             inekf,
             interface,
             model_terms,
@@ -123,4 +124,5 @@ def warmup() -> float:
         cost.warmup()
         model_terms.warmup()
         interface.warmup()
+        daqp_inputs.warmup()
     return time.perf_counter() - t0

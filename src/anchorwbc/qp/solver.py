@@ -17,6 +17,9 @@ from typing import Protocol
 
 import numpy as np
 
+from anchorwbc import kernels
+from anchorwbc.kernels import daqp_inputs as _inputs_kernel
+
 DAQP_INF = 1e30
 
 
@@ -122,18 +125,15 @@ class DaqpSolver:
 
     def solve(self, problem: QPProblem) -> QPResult:
         """Solve by ``daqp.solve`` on the finite part of the stack (see :func:`finite_rows`);
-        the multipliers come back in the full layout [bounds; rows]."""
+        the multipliers come back in the full layout [bounds; rows].  DAQP's inputs come
+        from :func:`_inputs`."""
         n = problem.n
-        stack, limits = problem.stacked()
-        rows = finite_rows(limits)
-        sense = _equality_sense(problem, stack.shape[0]).take(rows)  # a fresh array
-        bl, bu = limits.take(rows, axis=1)
-        np.minimum(bu, DAQP_INF, out=bu)
-        np.maximum(bl, -DAQP_INF, out=bl)
+        stack = problem.stacked()[0]
+        hessian, a, bu, bl, sense, rows = _inputs(problem)
         t0 = time.perf_counter()
         try:
             x, _, flag, info = self._daqp.solve(
-                problem.hessian(), problem.g, stack.take(rows, axis=0), bu, bl, sense,
+                hessian, problem.g, a, bu, bl, sense,
                 primal_tol=self.primal_tol, iter_limit=self.iter_limit,
             )
         except Exception as exc:  # a solver failure must never crash a run
@@ -148,6 +148,42 @@ class DaqpSolver:
             duals[rows] = lam
         return QPResult(np.asarray(x), ok, f"daqp exitflag {flag}", elapsed,
                         int(info.get("iterations", -1)), duals)
+
+
+def _inputs(problem: QPProblem) -> tuple[np.ndarray, ...]:
+    """(H, the finite rows of the stack, their upper and lower limits clipped to ±1e30, their
+    senses, their indices) for DAQP: by one kernel call into buffers kept on the problem
+    (:func:`anchorwbc.kernels.daqp_inputs.daqp_inputs`, bit-identical) for an allocated
+    structured problem, else by NumPy (fresh arrays)."""
+    stack, limits = problem.stacked()
+    size = stack.shape[0]
+    if (kernels.ENABLED and _inputs_kernel.AVAILABLE and problem.structured
+            and problem.G is not None and problem.n > 1 and problem.h_rows.shape[0] > 1
+            and problem.h_rows.flags.c_contiguous):
+        buf = _daqp_buffers(problem, size)
+        k = _inputs_kernel.daqp_inputs(stack, limits[0], limits[1],
+                                       _equality_sense(problem, size), problem.h_rows,
+                                       problem.h_diag, DAQP_INF, *buf)
+        rows, a, bu, bl, sense, h = buf
+        return h, a[:k], bu[:k], bl[:k], sense[:k], rows[:k]
+    rows = finite_rows(limits)
+    sense = _equality_sense(problem, size).take(rows)  # a fresh array
+    bl, bu = limits.take(rows, axis=1)
+    np.minimum(bu, DAQP_INF, out=bu)
+    np.maximum(bl, -DAQP_INF, out=bl)
+    return problem.hessian(), stack.take(rows, axis=0), bu, bl, sense, rows
+
+
+def _daqp_buffers(problem: QPProblem, size: int) -> tuple[np.ndarray, ...]:
+    """The kernel's output buffers for this problem (rewritten at every solve, DAQP may
+    write into its inputs); cached on the problem."""
+    buf = problem.__dict__.get("_daqp_buffers")
+    n = problem.n
+    if buf is None or buf[1].shape != (size, n):
+        buf = (np.empty(size, np.int64), np.empty((size, n)), np.empty(size), np.empty(size),
+               np.empty(size, np.int32), np.empty((n, n)))
+        problem.__dict__["_daqp_buffers"] = buf
+    return buf
 
 
 def finite_rows(limits: np.ndarray) -> np.ndarray:
