@@ -1,6 +1,6 @@
 """One kernel for the whole structured cost of the default task set (issue #24: the glue).
 
-:meth:`anchorwbc.qp.problem.WholeBodyQP._assemble_cost` asks every task for its term
+``WholeBodyQP._assemble_cost`` (:mod:`anchorwbc.qp.problem`) asks every task for its term
 w ‖A x[cols] − b‖² and writes √(2w) A into the rows R, √(2w) b's target and the identity
 terms' −2w b into g, then g −= Rᵀ (√(2w) b).  On the default task set that is about 120 µs
 of Python per step on the 2 GHz host of 2026-12-22 (eight tasks, each a handful of small

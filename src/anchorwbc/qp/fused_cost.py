@@ -13,8 +13,8 @@ CoM-model input (15), the swing foot (16), the torso orientation, the angular mo
 posture, the passivity slack's penalty, and regularisations of a block of variables (the
 identity; not the τ regularisation with τ eliminated, whose rows are the map T of (17)).
 Per step it also needs at most one swing foot and C-ordered float64 rotation matrices.
-Otherwise (and with the kernels off) :meth:`FusedCost.terms` returns None and the tasks
-assemble the cost.
+Otherwise (and with the kernels off) :meth:`~anchorwbc.qp.fused_cost.FusedCost.terms`
+returns None and the tasks assemble the cost.
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ _F64 = np.dtype(np.float64)
 
 
 class FusedCost:
-    """The compiled cost of one QP's task list (module docstring); :meth:`for_tasks` says
-    whether the list qualifies."""
+    """The compiled cost of one QP's task list (module docstring);
+    :meth:`~anchorwbc.qp.fused_cost.FusedCost.for_tasks` says whether the list qualifies."""
 
     def __init__(self, tasks: Sequence, layout: VariableLayout) -> None:
         self.tasks = list(tasks)

@@ -125,8 +125,8 @@ class DaqpSolver:
 
     def solve(self, problem: QPProblem) -> QPResult:
         """Solve by ``daqp.solve`` on the finite part of the stack (see :func:`finite_rows`);
-        the multipliers come back in the full layout [bounds; rows].  DAQP's inputs come
-        from :func:`_inputs`."""
+        the multipliers come back in the full layout [bounds; rows].  DAQP's inputs are
+        formed by :func:`anchorwbc.kernels.daqp_inputs.daqp_inputs` where it applies."""
         n = problem.n
         stack = problem.stacked()[0]
         hessian, a, bu, bl, sense, rows = _inputs(problem)
