@@ -140,32 +140,55 @@ def test_woodbury_equals_numpy():
         assert _close(dinv, ref.dinv) and _close(qt.T, ref.q) and _close(qg, ref.qg)
 
 
+def _random_qp(rng, n: int, m_eq: int, m_in: int, r: int):
+    """A structured QP with random D (0.5-2) and rows C, m_eq equalities first."""
+    from anchorwbc.qp.solver import QPProblem
+
+    equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
+    p = QPProblem.allocate(n, equality, num_cost_rows=r)
+    p.h_diag[:] = rng.uniform(0.5, 2.0, n)
+    p.C[:] = rng.standard_normal((m_eq + m_in, n))
+    return p
+
+
+def _kernels_on_and_off(monkeypatch, run) -> dict:
+    """``run()`` with the kernels on, then off."""
+    out = {}
+    for mode in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", mode)
+        out[mode] = run()
+    return out
+
+
+def _limit_rows(p, x0: np.ndarray, m_eq: int, margin: float) -> None:
+    """Equalities through x0, the other rows bounded above ``margin`` beyond x0's values."""
+    c0 = p.C @ x0
+    p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
+    p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + margin
+
+
 def test_warm_start_compiled_equals_numpy(monkeypatch):
     """The compiled warm path and the NumPy one answer a sequence of nearby QPs alike."""
     from anchorwbc.qp.active_set import ActiveSetWarmStart
-    from anchorwbc.qp.solver import DaqpSolver, QPProblem
+    from anchorwbc.qp.solver import DaqpSolver
 
     n, m_eq, m_in, r = 14, 3, 12, 4
-    results = {}
-    for mode in (True, False):
-        monkeypatch.setattr(kernels, "ENABLED", mode)
+
+    def run():
         rng = np.random.default_rng(11)
-        equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
-        p = QPProblem.allocate(n, equality, num_cost_rows=r)
-        p.h_diag[:] = rng.uniform(0.5, 2.0, n)
-        p.C[:] = rng.standard_normal((m_eq + m_in, n))
+        p = _random_qp(rng, n, m_eq, m_in, r)
         x0 = rng.standard_normal(n)
         solver, out = ActiveSetWarmStart(DaqpSolver()), []
         rows0, g0 = rng.standard_normal((r, n)), rng.standard_normal(n)
         for _ in range(40):  # nearby problems, like consecutive control steps
             p.h_rows = rows0 + 0.02 * rng.standard_normal((r, n))
             p.g[:] = g0 + 0.02 * rng.standard_normal(n)
-            c0 = p.C @ x0
-            p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
-            p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + 0.1
+            _limit_rows(p, x0, m_eq, 0.1)
             p.lb[:] = x0 - 0.5
             out.append(solver.solve(p).x.copy())
-        results[mode] = (out, solver.warm_hits, solver.corrected, solver.cold_solves)
+        return out, solver.warm_hits, solver.corrected, solver.cold_solves
+
+    results = _kernels_on_and_off(monkeypatch, run)
     assert results[True][1:] == results[False][1:] and results[True][1] > 10
     for a, b in zip(results[True][0], results[False][0], strict=True):
         assert _close(a, b)
@@ -177,28 +200,24 @@ def test_warm_first_call_equals_the_two_kernels(monkeypatch, zero_diag):
     in D sends it to the NumPy form (status 4) and when the first candidate is rejected
     (a bound moved: the corrections run on the two kernels)."""
     from anchorwbc.qp.active_set import ActiveSetWarmStart
-    from anchorwbc.qp.solver import DaqpSolver, QPProblem
+    from anchorwbc.qp.solver import DaqpSolver
 
     n, m_eq, m_in, r = 12, 3, 10, 5
-    results = {}
-    for mode in (True, False):
-        monkeypatch.setattr(kernels, "ENABLED", mode)
+
+    def run():
         rng = np.random.default_rng(5)
-        equality = np.r_[np.ones(m_eq, bool), np.zeros(m_in, bool)]
-        p = QPProblem.allocate(n, equality, num_cost_rows=r)
-        p.h_diag[:] = rng.uniform(0.5, 2.0, n)
+        p = _random_qp(rng, n, m_eq, m_in, r)
         if zero_diag:
             p.h_diag[3] = 0.0  # H = D + RᵀR stays positive definite through R
-        p.C[:] = rng.standard_normal((m_eq + m_in, n))
         p.h_rows = rng.standard_normal((r, n))
         solver, out = ActiveSetWarmStart(DaqpSolver()), []
         for k in range(30):
             p.g[:] = rng.standard_normal(n) * (3.0 if k % 7 == 6 else 0.01) + 1.0
-            c0 = p.C @ np.ones(n)
-            p.cl[:m_eq] = p.cu[:m_eq] = c0[:m_eq]
-            p.cl[m_eq:], p.cu[m_eq:] = -np.inf, c0[m_eq:] + 0.05
+            _limit_rows(p, np.ones(n), m_eq, 0.05)
             out.append(solver.solve(p).x.copy())
-        results[mode] = (out, solver.warm_hits, solver.corrected, solver.cold_solves)
+        return out, solver.warm_hits, solver.corrected, solver.cold_solves
+
+    results = _kernels_on_and_off(monkeypatch, run)
     assert results[True][1:] == results[False][1:]
     assert results[True][1] > 5 and results[True][2] + results[True][3] > 1
     for a, b in zip(results[True][0], results[False][0], strict=True):
