@@ -298,9 +298,7 @@ class ActiveSetWarmStart:
                 return None
         else:
             dinv, qt, qg = factors
-        stack, limits = p.stacked()
-        flat = limits.reshape(-1)
-        lower, upper = limits
+        stack, flat, lower, upper = self._views(p)
         size = stack.shape[0]
         tols = (self.tol, self.residual_rtol, self.dual_rtol, self.stationarity_rtol)
         for k in range(self.max_corrections + 1):
