@@ -89,3 +89,28 @@ def test_non_foot_contacts_of_a_falling_robot_match_the_contact_structs(robot):
     assert world.data.ncon > 0
     mujoco.mj_forward(world.model, world.data)
     assert world.non_foot_ground_contacts() == _scan_contacts(world)
+
+
+def _feet(contacts: dict) -> dict:
+    return {side: (c.in_contact, c.num_points, c.normal_force,
+                   None if c.sole_position is None else c.sole_position.tolist(), c.sole_yaw)
+            for side, c in contacts.items()}
+
+
+def test_compiled_contact_scan_equals_the_python_scan(robot, monkeypatch):
+    """foot_contacts by the kernel (anchorwbc.kernels.contacts) and by the Python loop give
+    the same counts, normal-force sums (bit for bit), sole poses and yaws: standing, then an
+    unpowered collapse with the feet lifting and other links landing."""
+    world = _world(robot)
+    if not world._scan_compiled:
+        pytest.skip("compiled kernels off")
+    tau = _hold_torque(world)
+    kinds = set()
+    for _ in range(300):
+        world.step(tau, 5)
+        compiled = _feet(world.foot_contacts())
+        monkeypatch.setattr(world, "_scan_compiled", False)
+        assert compiled == _feet(world.foot_contacts())
+        monkeypatch.setattr(world, "_scan_compiled", True)
+        kinds.add(tuple(c[1] for c in compiled.values()))
+    assert len(kinds) > 2  # several contact structures were compared

@@ -21,6 +21,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from anchorwbc import kernels
+from anchorwbc.kernels import contacts as _contact_kernels
 from anchorwbc.robots.description import SIDES
 from anchorwbc.robots.mjcf import nominal_qpos
 from anchorwbc.robots.robot import Robot
@@ -63,6 +65,15 @@ class MujocoWorld:
         # views of MjData's fixed buffers (state() copies them each control step)
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._sole_site = {s: self.model.site(f"{s}_sole").id for s in SIDES}
+        self._site_xpos, self._site_xmat = self.data.site_xpos, self.data.site_xmat
+        # the compiled contact scan (elliptic cones): each geom's side index (-1: not a
+        # sole) and its outputs, per side in SIDES order
+        self._scan_compiled = kernels.ENABLED and self._elliptic
+        self._geom_side = np.full(self.model.ngeom, -1, dtype=np.int64)
+        for k, (_side, gids) in enumerate(self._sole_items):
+            self._geom_side[list(gids)] = k
+        self._counts = np.zeros(len(self._sole_items), dtype=np.int64)
+        self._forces = np.zeros(len(self._sole_items))
         self._root = self.model.body(robot.root).id
         self._torso = self.model.body(robot.torso).id
         self._force6 = np.zeros(6)
@@ -130,6 +141,8 @@ class MujocoWorld:
         values and order of :func:`mujoco.mj_contactForce` contact by contact."""
         if not self._elliptic:
             return self._foot_contacts_decoded()
+        if self._scan_compiled:
+            return self._foot_contacts_compiled()
         data = self.data
         contact = data.contact  # the ncon active contacts
         pairs = contact.geom.tolist()
@@ -145,12 +158,22 @@ class MujocoWorld:
             out[side] = self._contact(side, count, force)
         return out
 
+    def _foot_contacts_compiled(self) -> dict[str, FootContact]:
+        """:meth:`foot_contacts` by :func:`anchorwbc.kernels.contacts.sole_loads` (the same
+        sums, bit for bit)."""
+        contact = self.data.contact
+        counts, forces = self._counts, self._forces
+        _contact_kernels.sole_loads(contact.geom, contact.efc_address, self.data.efc_force,
+                                    self._geom_side, counts, forces)
+        return {side: self._contact(side, int(counts[k]), float(forces[k]))
+                for k, (side, _gids) in enumerate(self._sole_items)}
+
     def _contact(self, side: str, count: int, force: float) -> FootContact:
         if not count:
             return FootContact(False, 0, force)
         sid = self._sole_site[side]
-        rot = self.data.site_xmat[sid]  # row-major 3x3: R[1,0] = [3], R[0,0] = [0]
-        return FootContact(True, count, force, self.data.site_xpos[sid].copy(),
+        rot = self._site_xmat[sid]  # row-major 3x3: R[1,0] = [3], R[0,0] = [0]
+        return FootContact(True, count, force, self._site_xpos[sid].copy(),
                            float(np.arctan2(rot[3], rot[0])))
 
     def _foot_contacts_decoded(self) -> dict[str, FootContact]:
