@@ -19,8 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anchorwbc import kernels
 from anchorwbc.controllers.base import ControlReference, register
 from anchorwbc.controllers.wbc import WbcConfig, WholeBodyController
+from anchorwbc.kernels import com_terms as _com_kernels
 from anchorwbc.model import GRAVITY, NominalModel
 from anchorwbc.qp.context import QPContext, StepTargets
 from anchorwbc.qp.layout import VariableLayout
@@ -53,6 +55,8 @@ class StandardController(WholeBodyController):
 
     def __init__(self, model: NominalModel, config: StandardConfig | None = None) -> None:
         super().__init__(model, config or StandardConfig())
+        # (22) and Newton's ẍ_com by one kernel call each (the same bits as the NumPy form)
+        self._compiled = kernels.ENABLED
 
     def layout(self, stance: tuple[str, ...]) -> VariableLayout:
         return VariableLayout(self.model.nv, self.model.nu, stance, with_u2=False,
@@ -63,13 +67,30 @@ class StandardController(WholeBodyController):
         return [ComAccelerationTask(self.config.com_weight)]
 
     def prepare(self, ref: ControlReference) -> tuple[StepTargets, None]:
-        model = self.model
+        """ẍ_des of (22) at this step's CoM state."""
+        model, config = self.model, self.config
         com, vel = model.com, model.com_vel
-        acc = ref.a_lip + self.config.kv * (ref.v_lip - vel) + self.config.kp * (ref.p_lip - com)
+        acc = None
+        if self._compiled:
+            asarray = np.asarray
+            a_lip = asarray(ref.a_lip, dtype=float)
+            v_lip, p_lip = asarray(ref.v_lip, dtype=float), asarray(ref.p_lip, dtype=float)
+            acc = np.empty(3)
+            if not (a_lip.ndim == v_lip.ndim == p_lip.ndim == 1 and _com_kernels.com_acc_des(
+                    a_lip, v_lip, p_lip, vel, com, config.kv, config.kp, acc)):
+                acc = None  # not three 3-vectors: the NumPy form's error
+        if acc is None:
+            acc = ref.a_lip + config.kv * (ref.v_lip - vel) + config.kp * (ref.p_lip - com)
         self._acc_des = acc
         return StepTargets(com_acc_des=acc), None
 
     def finish(self, ctx: QPContext, x: np.ndarray, result: QPResult) -> dict:
-        forces = x[ctx.layout.f].reshape(-1, 3)
-        acc = forces.sum(axis=0) / self.model.mass - np.array([0.0, 0.0, GRAVITY])
-        return {"y1_est": self.model.com.copy(), "com_acc_des": self._acc_des, "com_acc": acc}
+        """The estimated CoM, ẍ_des and the solution's ẍ_com = Σ f / m − g (Newton)."""
+        model = self.model
+        if self._compiled:
+            acc = np.empty(3)
+            _com_kernels.com_acceleration(x[ctx.layout.f], model.mass, GRAVITY, acc)
+        else:
+            forces = x[ctx.layout.f].reshape(-1, 3)
+            acc = forces.sum(axis=0) / model.mass - np.array([0.0, 0.0, GRAVITY])
+        return {"y1_est": model.com.copy(), "com_acc_des": self._acc_des, "com_acc": acc}
