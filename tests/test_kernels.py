@@ -107,12 +107,55 @@ def test_controller_step_kernels_equal_numpy(recorded, name, monkeypatch):
             out = ctrl.step(q, v, t, ref)
             qp = ctrl.qp_for(ref.stance)
             p = qp.problem
+            logged = [np.atleast_1d(np.asarray(out.log[k], dtype=float))
+                      for k in sorted(out.log)]  # certificates, the CoM's accelerations
             rows.append((out.tau.copy(), out.qdd.copy(), p.C.copy(), p.g.copy(),
-                         p.h_rows.copy(), p.limits.copy()))
+                         p.h_rows.copy(), p.limits.copy(), *logged))
         outs[mode] = rows
     for a, b in zip(outs[True], outs[False], strict=True):
         for x, y in zip(a, b, strict=True):
             assert _close(x, y)
+
+
+def test_com_terms_equal_numpy():
+    """(22)'s ẍ_des and Newton's ẍ_com against the standard controller's NumPy form, bit for
+    bit: random data, no stance (no forces) and a first force of −0."""
+    from anchorwbc.kernels import com_terms
+    from anchorwbc.model import GRAVITY
+
+    rng = np.random.default_rng(22)
+    for k in (0, 1, 4, 8, 16):
+        for _ in range(200):
+            a, v, p, vel, com = (rng.standard_normal(3) * rng.uniform(0.1, 10.0)
+                                 for _ in range(5))
+            kv, kp = rng.uniform(1.0, 50.0), rng.uniform(10.0, 500.0)
+            out = np.empty(3)
+            assert com_terms.com_acc_des(a, v, p, vel, com, kv, kp, out)
+            assert np.array_equal(out, a + kv * (v - vel) + kp * (p - com))
+            f = rng.standard_normal(3 * k) * 300.0
+            f[0:3 * k:3] = -0.0  # every x component −0: the sum is +0
+            mass = rng.uniform(20.0, 150.0)
+            com_terms.com_acceleration(f, mass, GRAVITY, out)
+            ref = f.reshape(-1, 3).sum(axis=0) / mass - np.array([0.0, 0.0, GRAVITY])
+            assert np.array_equal(out, ref) and np.array_equal(np.signbit(out), np.signbit(ref))
+    assert not com_terms.com_acc_des(np.zeros(2), v, p, vel, com, 1.0, 1.0, out)
+
+
+def test_standard_reference_of_the_wrong_size_is_numpys_error(recorded):
+    """A 2-vector in the reference is not read past its end by the kernel: the NumPy form
+    runs and raises its broadcasting error."""
+    import dataclasses
+
+    from anchorwbc.config import walk_tree
+    from anchorwbc.scenarios.walk import build_walk
+
+    _, ctrl, *_ = build_walk(walk_tree(controller="standard"))
+    q, v, t, ref, _x2 = recorded[0]
+    ctrl.reset(q, v, t)
+    ctrl.model.update(q, v)
+    for bad in (np.zeros(2), np.zeros((2, 2))):
+        with pytest.raises(ValueError):
+            ctrl.prepare(dataclasses.replace(ref, p_lip=bad))
 
 
 def test_warmup_compiles_every_kernel():
@@ -252,17 +295,23 @@ def test_task_accelerations_equal_numpy():
         assert _close(tasks.orientation_acceleration(r_des, r, w, jd, 100.0, 20.0), ref)
 
 
-def test_certificate_kernels_equal_numpy(recorded, monkeypatch):
+@pytest.mark.parametrize("formulation", ["reduced", "full"])
+def test_certificate_kernels_equal_numpy(recorded, monkeypatch, formulation):
     """The proposed controller's certificate products and (18) residual, kernels on and off,
-    on the recorded walk: every logged certificate is the same."""
+    on the recorded walk: every logged certificate is the same (the full formulation forms
+    its power and residual with τ0 in NumPy, the products by the kernel)."""
     from anchorwbc.config import walk_tree
+    from anchorwbc.controllers.proposed import ProposedConfig
     from anchorwbc.scenarios.walk import build_walk
 
-    keys = ("V", "H", "p_null", "p_int", "supply", "ot", "interface_residual")
+    keys = ("V", "H", "output_error", "p_null", "p_int", "supply", "ot",
+            "interface_residual")
     logs = {}
     for mode in (True, False):
         monkeypatch.setattr(kernels, "ENABLED", mode)
-        _, ctrl, *_ = build_walk(walk_tree(controller="proposed"))
+        config = ProposedConfig(formulation=formulation)
+        _, ctrl, *_ = build_walk(walk_tree(controller="proposed", controller_config=config))
+        assert ctrl._full == (formulation == "full")
         q, v, t, *_ = recorded[0]
         ctrl.reset(q, v, t)
         rows = []

@@ -16,6 +16,7 @@ Fallback on a failed solve: see :mod:`anchorwbc.controllers.wbc`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -185,14 +186,18 @@ class ProposedController(WholeBodyController):
         :mod:`anchorwbc.certificates`, from products of quantities already computed (tests
         compare them with the module's reference definitions)."""
         model, lay, kc, alpha = self.model, ctx.layout, self.config.kappa, self.alpha
-        terms, prod = ctx.interface, self._products(u2)
+        terms = ctx.interface
         # u1 = Sᵀτ + Σ J_cᵀ f = M v̇ + h + D v by the dynamics (17) of the solution, and
         # u1 − u_V = Nᵀτ0
-        if not self._full and self._compiled:
-            p_null, res = _cert_kernels.interface_power(
-                model.M, x[lay.qdd], ctx.passive, terms.uv_a, terms.uv_B.T, u2, model.v,
-                terms.jbar_t)
+        if self._compiled:  # the products and (reduced) the power in one kernel call
+            *products, p_null, res = _cert_kernels.step_terms(
+                model.v, model.M, model.J, self.kd, model.bias, model.tau_g, self._e, u2,
+                self._jb_b, terms.jbar_t, not self._full, x[lay.qdd], ctx.passive,
+                terms.uv_a, terms.uv_B.T)
+            prod = cert.StepProducts(*products)
         else:
+            prod = self._products(u2)
+        if self._full or not self._compiled:
             du = model.M.dot(x[lay.qdd]) + ctx.passive - terms.uv_a - terms.uv_B.dot(u2)
             p_null = float(model.v.dot(du))
             if self._full:
@@ -205,7 +210,7 @@ class ProposedController(WholeBodyController):
             "alpha": alpha,
             "V": cert.storage_of(prod, kc, alpha, model.mass),  # (9)
             "H": cert.hamiltonian_of(prod, kc),  # (10)
-            "output_error": float(np.sqrt(prod.ee)),
+            "output_error": math.sqrt(prod.ee),
             "p_null": p_null,
             "p_int": cert.internal_power_of(prod, p_null),  # (13)
             "supply": cert.supply_of(prod, kc),  # (13)
@@ -214,14 +219,10 @@ class ProposedController(WholeBodyController):
         }
 
     def _products(self, u2: np.ndarray) -> cert.StepProducts:
-        """The step's :class:`~anchorwbc.certificates.StepProducts`, reusing J̄ and J̄ᵀK_DJᵀ of
-        :meth:`prepare`."""
+        """The step's :class:`~anchorwbc.certificates.StepProducts` (NumPy form), reusing J̄
+        and J̄ᵀK_DJᵀ of :meth:`prepare`."""
         model, e = self.model, self._e
         v = model.v
-        if self._compiled:
-            return cert.StepProducts(*_cert_kernels.step_products(
-                v, model.M, model.J, self.kd, model.bias, model.tau_g, e, u2, self._jb_b,
-                self._jbar.T))
         jv, kdv = model.J.dot(v), self.kd * v
         cv = model.bias - model.tau_g  # C v
         return cert.StepProducts(

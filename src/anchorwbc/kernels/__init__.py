@@ -107,6 +107,8 @@ def warmup() -> float:
         from anchorwbc.kernels import (  # noqa: PLC0415 - numba
             active_set,
             certificates,
+            com_terms,
+            contacts,
             cost,
             daqp_inputs,
             inekf,
@@ -117,6 +119,8 @@ def warmup() -> float:
         )
 
         certificates.warmup()
+        contacts.warmup()
+        com_terms.warmup()
         inekf.warmup()
         qp_rows.warmup()
         active_set.warmup()
