@@ -150,7 +150,7 @@ def test_compiled_inputs_equal_numpy_bit_for_bit(noisy_qps, monkeypatch):
         out = {}
         for mode in (True, False):
             monkeypatch.setattr(kernels, "ENABLED", mode)
-            inputs = [a.copy() for a in solver_module._inputs(p)]
+            inputs = [a.copy() for a in solver_module._inputs(p, *p.stacked())]
             res = DaqpSolver().solve(p) if p is not odd else None
             out[mode] = (inputs, res)
         for a, b in zip(out[True][0], out[False][0], strict=True):

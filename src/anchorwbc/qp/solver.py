@@ -128,8 +128,8 @@ class DaqpSolver:
         the multipliers come back in the full layout [bounds; rows].  DAQP's inputs are
         formed by :func:`anchorwbc.kernels.daqp_inputs.daqp_inputs` where it applies."""
         n = problem.n
-        stack = problem.stacked()[0]
-        hessian, a, bu, bl, sense, rows = _inputs(problem)
+        stack, limits = problem.stacked()
+        hessian, a, bu, bl, sense, rows = _inputs(problem, stack, limits)
         t0 = time.perf_counter()
         try:
             x, _, flag, info = self._daqp.solve(
@@ -150,12 +150,13 @@ class DaqpSolver:
                         int(info.get("iterations", -1)), duals)
 
 
-def _inputs(problem: QPProblem) -> tuple[np.ndarray, ...]:
+def _inputs(problem: QPProblem, stack: np.ndarray,
+            limits: np.ndarray) -> tuple[np.ndarray, ...]:
     """(H, the finite rows of the stack, their upper and lower limits clipped to ±1e30, their
-    senses, their indices) for DAQP: by one kernel call into buffers kept on the problem
+    senses, their indices) for DAQP from the problem's ``stacked()`` (G, limits): by one
+    kernel call into buffers kept on the problem
     (:func:`anchorwbc.kernels.daqp_inputs.daqp_inputs`, bit-identical) for an allocated
     structured problem, else by NumPy (fresh arrays)."""
-    stack, limits = problem.stacked()
     size = stack.shape[0]
     if (kernels.ENABLED and _inputs_kernel.AVAILABLE and problem.structured
             and problem.G is not None and problem.n > 1 and problem.h_rows.shape[0] > 1
